@@ -1,0 +1,19 @@
+// fist_bench: the benchmark commands (see benchmarks.h).
+#include <cstdio>
+#include <exception>
+
+#include "benchmarks.h"
+#include "fist/common/error.h"
+
+int main(int argc, char** argv) {
+  using fist::cli::Subcommand;
+  const std::vector<Subcommand> table = {
+      {"maze-step", "PointMaze physics + oracle controller steps per second", fist::bench::maze_step_benchmark},
+  };
+  try {
+    return fist::cli::dispatch("fist_bench", table, fist::cli::Argv(argv + 1, argv + argc));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fist_bench: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,140 @@
+#include "fist/cli/args.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+#include "fist/common/error.h"
+
+namespace fist::cli {
+
+Args::Args(std::string usage, std::string summary) : usage_(std::move(usage)), summary_(std::move(summary)) {}
+
+Args& Args::option(const std::string& name, const std::string& def, const std::string& help) {
+  specs_.push_back({name, def, help});
+  values_[name] = def;
+  return *this;
+}
+Args& Args::required(const std::string& name, const std::string& help) {
+  specs_.push_back({name, "", help, false, true});
+  return *this;
+}
+Args& Args::flag(const std::string& name, const std::string& help) {
+  specs_.push_back({name, "", help, true});
+  values_[name] = "0";
+  return *this;
+}
+Args& Args::positional(const std::string& name, const std::string& help) {
+  specs_.push_back({name, "", help, false, true, true});
+  return *this;
+}
+
+const Args::Spec& Args::spec(const std::string& name) const {
+  for (const auto& s : specs_)
+    if (s.name == name) return s;
+  throw Error("internal: undeclared option '" + name + "'");
+}
+
+std::string Args::help() const {
+  std::ostringstream out;
+  out << "usage: " << usage_ << "\n\n" << summary_ << "\n";
+  bool any_pos = false;
+  for (const auto& s : specs_)
+    if (s.is_positional) {
+      if (!any_pos) out << "\narguments:\n";
+      any_pos = true;
+      out << "  " << s.name << "\n      " << s.help << "\n";
+    }
+  out << "\noptions:\n";
+  for (const auto& s : specs_) {
+    if (s.is_positional) continue;
+    out << "  --" << s.name;
+    if (!s.is_flag) out << " VALUE";
+    if (s.is_required)
+      out << "  (required)";
+    else if (!s.is_flag && !s.def.empty())
+      out << "  (default: " << s.def << ")";
+    out << "\n      " << s.help << "\n";
+  }
+  out << "  --help\n      show this help\n";
+  return out.str();
+}
+
+bool Args::parse(const std::vector<std::string>& argv) {
+  size_t next_positional = 0;
+  std::vector<const Spec*> positionals;
+  for (const auto& s : specs_)
+    if (s.is_positional) positionals.push_back(&s);
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(help().c_str(), stdout);
+      return false;
+    }
+    if (a.rfind("--", 0) == 0) {
+      std::string name = a.substr(2), value;
+      bool has_value = false;
+      const auto eq = name.find('=');
+      if (eq != std::string::npos) {
+        value = name.substr(eq + 1);
+        name = name.substr(0, eq);
+        has_value = true;
+      }
+      const Spec* found = nullptr;
+      for (const auto& s : specs_)
+        if (s.name == name && !s.is_positional) found = &s;
+      if (!found) throw Error("unknown option '--" + name + "' (see --help)");
+      if (found->is_flag) {
+        if (has_value) throw Error("option '--" + name + "' takes no value");
+        values_[name] = "1";
+      } else {
+        if (!has_value) {
+          if (i + 1 >= argv.size()) throw Error("option '--" + name + "' needs a value");
+          value = argv[++i];
+        }
+        values_[name] = value;
+      }
+      given_[name] = true;
+    } else {
+      if (next_positional >= positionals.size()) throw Error("unexpected argument '" + a + "' (see --help)");
+      values_[positionals[next_positional]->name] = a;
+      given_[positionals[next_positional]->name] = true;
+      ++next_positional;
+    }
+  }
+  for (const auto& s : specs_)
+    if (s.is_required && !given_.count(s.name))
+      throw Error(s.is_positional ? "missing argument " + s.name + " (see --help)"
+                                  : "missing required option '--" + s.name + "' (see --help)");
+  return true;
+}
+
+std::string Args::str(const std::string& name) const {
+  spec(name);
+  auto it = values_.find(name);
+  return it == values_.end() ? "" : it->second;
+}
+
+int64_t Args::integer(const std::string& name) const {
+  const std::string v = str(name);
+  char* end = nullptr;
+  errno = 0;
+  const long long x = std::strtoll(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || errno != 0)
+    throw Error("option '--" + name + "' expects an integer, got '" + v + "'");
+  return x;
+}
+
+double Args::number(const std::string& name) const {
+  const std::string v = str(name);
+  char* end = nullptr;
+  const double x = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0') throw Error("option '--" + name + "' expects a number, got '" + v + "'");
+  return x;
+}
+
+bool Args::is_set(const std::string& name) const { return str(name) == "1"; }
+bool Args::given(const std::string& name) const { return given_.count(name) > 0; }
+
+}  // namespace fist::cli

@@ -1,0 +1,46 @@
+#pragma once
+// A small command-line parser for `fist <command> [<subcommand>] --flag value ...`: typed getters,
+// defaults shown in --help, and clear errors for unknown flags or malformed values.
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace fist::cli {
+
+class Args {
+ public:
+  // `usage` is the command line shown in help, `summary` one sentence on what it does.
+  Args(std::string usage, std::string summary);
+
+  // Declares flags (before parse). `help` says what the value means; `def` is the default.
+  Args& option(const std::string& name, const std::string& def, const std::string& help);
+  Args& required(const std::string& name, const std::string& help);
+  Args& flag(const std::string& name, const std::string& help);  // boolean, no value
+  Args& positional(const std::string& name, const std::string& help);
+
+  // Parses argv; returns false when --help was asked (help already printed). Throws fist::Error
+  // on an unknown flag, a missing value or a missing required flag.
+  bool parse(const std::vector<std::string>& argv);
+
+  std::string str(const std::string& name) const;
+  int64_t integer(const std::string& name) const;
+  uint64_t seed(const std::string& name) const { return static_cast<uint64_t>(integer(name)); }
+  double number(const std::string& name) const;
+  bool is_set(const std::string& name) const;  // boolean flags
+  bool given(const std::string& name) const;   // the user passed it explicitly
+  std::string help() const;
+
+ private:
+  struct Spec {
+    std::string name, def, help;
+    bool is_flag = false, is_required = false, is_positional = false;
+  };
+  const Spec& spec(const std::string& name) const;
+  std::string usage_, summary_;
+  std::vector<Spec> specs_;
+  std::map<std::string, std::string> values_;
+  std::map<std::string, bool> given_;
+};
+
+}  // namespace fist::cli

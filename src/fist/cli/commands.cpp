@@ -1,0 +1,52 @@
+#include "fist/cli/commands.h"
+
+#include <cstdio>
+#include <exception>
+
+#include "fist/common/error.h"
+
+namespace fist::cli {
+
+int dispatch(const std::string& prefix, const std::vector<Subcommand>& subcommands, const Argv& argv) {
+  auto listing = [&]() {
+    std::printf("usage: %s <command> [options]\n\ncommands:\n", prefix.c_str());
+    for (const auto& s : subcommands) std::printf("  %-10s %s\n", s.name.c_str(), s.summary.c_str());
+    std::printf("\nRun '%s <command> --help' for the options of each.\n", prefix.c_str());
+  };
+  if (argv.empty()) {
+    listing();
+    return 2;
+  }
+  if (argv[0] == "--help" || argv[0] == "-h" || argv[0] == "help") {
+    listing();
+    return 0;
+  }
+  for (const auto& s : subcommands)
+    if (s.name == argv[0]) return s.handler(Argv(argv.begin() + 1, argv.end()));
+  throw Error("unknown command '" + prefix + " " + argv[0] + "' (run '" + prefix + " --help')");
+}
+
+static int version_command(const Argv&) {
+  std::printf("fist 0.1.0\n");
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  const Argv args(argv + 1, argv + argc);
+  const std::vector<Subcommand> top = {
+      {"maze", "PointMaze: layouts, offline data, demonstrations, pictures", maze_command},
+      {"dataset", "inspect D4RL / Minari dataset files", dataset_command},
+      {"version", "print the version", version_command},
+  };
+  try {
+    return dispatch("fist", top, args);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "fist: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fist: internal error: %s\n", e.what());
+    return 3;
+  }
+}
+
+}  // namespace fist::cli

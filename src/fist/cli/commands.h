@@ -1,0 +1,25 @@
+#pragma once
+// The `fist` command table. Each command group lives in its own file (maze_commands.cpp,
+// dataset_commands.cpp, ...) and takes the arguments after its name.
+#include <string>
+#include <vector>
+
+namespace fist::cli {
+
+using Argv = std::vector<std::string>;
+
+int maze_command(const Argv& argv);
+int dataset_command(const Argv& argv);
+
+// Runs `fist argv...`; returns the process exit code. Errors are printed, never thrown.
+int run(int argc, char** argv);
+
+// Dispatches `argv[0]` among `subcommands` (name, summary, handler); prints a listing on --help.
+struct Subcommand {
+  std::string name;
+  std::string summary;
+  int (*handler)(const Argv&);
+};
+int dispatch(const std::string& prefix, const std::vector<Subcommand>& subcommands, const Argv& argv);
+
+}  // namespace fist::cli

@@ -1,0 +1,108 @@
+#include "fist/data/dataset.h"
+
+#include <cmath>
+
+#include "fist/common/error.h"
+
+namespace fist {
+
+void Dataset::reserve(int64_t rows) {
+  observations.values.reserve(static_cast<size_t>(rows * observations.cols));
+  actions.values.reserve(static_cast<size_t>(rows * actions.cols));
+  rewards.reserve(static_cast<size_t>(rows));
+  terminals.reserve(static_cast<size_t>(rows));
+  timeouts.reserve(static_cast<size_t>(rows));
+  for (auto& [name, info] : infos) info.values.reserve(static_cast<size_t>(rows * info.cols));
+}
+
+static void check_finite(const std::string& source, const std::string& key, const Array2D& a) {
+  for (int64_t i = 0; i < a.rows; ++i)
+    for (int64_t j = 0; j < a.cols; ++j)
+      if (!std::isfinite(a.at(i, j)))
+        throw Error(source + ": key '" + key + "' has a non-finite value (" + std::to_string(a.at(i, j)) +
+                    ") at row " + std::to_string(i) + ", column " + std::to_string(j));
+}
+
+void Dataset::validate(const std::string& source) const {
+  const int64_t n = observations.rows;
+  auto expect_rows = [&](const std::string& key, int64_t rows) {
+    if (rows != n)
+      throw Error(source + ": key '" + key + "' has " + std::to_string(rows) + " rows but 'observations' has " +
+                  std::to_string(n) + " (ragged dataset)");
+  };
+  if (observations.cols <= 0) throw Error(source + ": key 'observations' has no columns");
+  if (static_cast<int64_t>(observations.values.size()) != n * observations.cols)
+    throw Error(source + ": key 'observations' holds the wrong number of values");
+  expect_rows("actions", actions.rows);
+  if (actions.cols <= 0) throw Error(source + ": key 'actions' has no columns");
+  expect_rows("rewards", static_cast<int64_t>(rewards.size()));
+  expect_rows("terminals", static_cast<int64_t>(terminals.size()));
+  expect_rows("timeouts", static_cast<int64_t>(timeouts.size()));
+  for (const auto& [name, info] : infos) expect_rows("infos/" + name, info.rows);
+  check_finite(source, "observations", observations);
+  check_finite(source, "actions", actions);
+  for (size_t i = 0; i < rewards.size(); ++i)
+    if (!std::isfinite(rewards[i]))
+      throw Error(source + ": key 'rewards' has a non-finite value at row " + std::to_string(i));
+  for (const auto& [name, info] : infos) check_finite(source, "infos/" + name, info);
+  for (size_t i = 0; i < terminals.size(); ++i)
+    if (terminals[i] > 1) throw Error(source + ": key 'terminals' must be 0 or 1, row " + std::to_string(i));
+  for (size_t i = 0; i < timeouts.size(); ++i)
+    if (timeouts[i] > 1) throw Error(source + ": key 'timeouts' must be 0 or 1, row " + std::to_string(i));
+}
+
+bool Dataset::operator==(const Dataset& o) const {
+  return observations == o.observations && actions == o.actions && rewards == o.rewards &&
+         terminals == o.terminals && timeouts == o.timeouts && infos == o.infos && precision == o.precision;
+}
+
+std::vector<Episode> split_episodes(const Dataset& data, const EpisodeSplitOptions& options) {
+  std::vector<Episode> episodes;
+  const int64_t n = data.size();
+  const int dims = std::min<int>(options.position_dims, static_cast<int>(data.observation_dim()));
+  int64_t begin = 0;
+  for (int64_t t = 0; t < n; ++t) {
+    bool ends = (options.on_terminals && data.terminals[t]) || (options.on_timeouts && data.timeouts[t]);
+    if (!ends && options.position_jump > 0 && t + 1 < n) {
+      double d2 = 0;
+      for (int k = 0; k < dims; ++k) {
+        const double d = data.observations.at(t + 1, k) - data.observations.at(t, k);
+        d2 += d * d;
+      }
+      ends = d2 > options.position_jump * options.position_jump;
+    }
+    if (ends || t + 1 == n) {
+      episodes.push_back({begin, t + 1});
+      begin = t + 1;
+    }
+  }
+  return episodes;
+}
+
+Dataset select_episodes(const Dataset& data, const std::vector<Episode>& episodes) {
+  Dataset out;
+  out.precision = data.precision;
+  int64_t rows = 0;
+  for (const auto& e : episodes) rows += e.length();
+  out.observations = Array2D(0, data.observation_dim());
+  out.actions = Array2D(0, data.action_dim());
+  for (const auto& [name, info] : data.infos) out.infos[name] = Array2D(0, info.cols);
+  out.reserve(rows);
+  auto append_rows = [](Array2D& dst, const Array2D& src, const Episode& e) {
+    dst.values.insert(dst.values.end(), src.values.begin() + e.begin * src.cols,
+                      src.values.begin() + e.end * src.cols);
+    dst.rows += e.length();
+  };
+  for (const auto& e : episodes) {
+    append_rows(out.observations, data.observations, e);
+    append_rows(out.actions, data.actions, e);
+    for (const auto& [name, info] : data.infos) append_rows(out.infos[name], info, e);
+    out.rewards.insert(out.rewards.end(), data.rewards.begin() + e.begin, data.rewards.begin() + e.end);
+    out.terminals.insert(out.terminals.end(), data.terminals.begin() + e.begin, data.terminals.begin() + e.end);
+    out.timeouts.insert(out.timeouts.end(), data.timeouts.begin() + e.begin, data.timeouts.begin() + e.end);
+    if (e.length() > 0 && !out.terminals.back()) out.timeouts.back() = 1;
+  }
+  return out;
+}
+
+}  // namespace fist
