@@ -105,4 +105,34 @@ Dataset select_episodes(const Dataset& data, const std::vector<Episode>& episode
   return out;
 }
 
+Dataset concatenate(const std::vector<Dataset>& parts) {
+  if (parts.empty()) return Dataset{};
+  Dataset out;
+  const Dataset& first = parts.front();
+  out.precision = first.precision;
+  out.observations = Array2D(0, first.observation_dim());
+  out.actions = Array2D(0, first.action_dim());
+  for (const auto& [name, info] : first.infos) out.infos[name] = Array2D(0, info.cols);
+  auto append = [](Array2D& dst, const Array2D& src, const std::string& key) {
+    if (src.cols != dst.cols) throw Error("cannot concatenate datasets: '" + key + "' widths differ");
+    dst.values.insert(dst.values.end(), src.values.begin(), src.values.end());
+    dst.rows += src.rows;
+  };
+  for (const auto& part : parts) {
+    if (part.infos.size() != out.infos.size() || part.precision != out.precision)
+      throw Error("cannot concatenate datasets with different infos or precision");
+    append(out.observations, part.observations, "observations");
+    append(out.actions, part.actions, "actions");
+    for (auto& [name, info] : out.infos) {
+      const auto it = part.infos.find(name);
+      if (it == part.infos.end()) throw Error("cannot concatenate datasets: one lacks 'infos/" + name + "'");
+      append(info, it->second, "infos/" + name);
+    }
+    out.rewards.insert(out.rewards.end(), part.rewards.begin(), part.rewards.end());
+    out.terminals.insert(out.terminals.end(), part.terminals.begin(), part.terminals.end());
+    out.timeouts.insert(out.timeouts.end(), part.timeouts.begin(), part.timeouts.end());
+  }
+  return out;
+}
+
 }  // namespace fist

@@ -72,4 +72,7 @@ std::vector<Episode> split_episodes(const Dataset& data, const EpisodeSplitOptio
 // last row as a timeout unless it already ends with a terminal.
 Dataset select_episodes(const Dataset& data, const std::vector<Episode>& episodes);
 
+// Rows of all datasets in order; they must agree in dimensions, infos and precision.
+Dataset concatenate(const std::vector<Dataset>& parts);
+
 }  // namespace fist

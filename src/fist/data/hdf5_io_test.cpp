@@ -1,0 +1,645 @@
+#include "fist/data/hdf5_io.h"
+
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "fist/common/error.h"
+#include "fist/common/rng.h"
+
+namespace fist {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fresh directory per test, removed afterwards.
+class TempDir {
+ public:
+  TempDir() {
+    static int counter = 0;
+    path_ = fs::temp_directory_path() /
+            ("fist_hdf5_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// Writes fixture files with the HDF5 C API, laid out the way h5py (D4RL, Minari) writes them.
+class FixtureWriter {
+ public:
+  explicit FixtureWriter(const std::string& path) {
+    file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (file_ < 0) throw std::runtime_error("fixture: cannot create " + path);
+  }
+  ~FixtureWriter() { H5Fclose(file_); }
+  FixtureWriter(const FixtureWriter&) = delete;
+  FixtureWriter& operator=(const FixtureWriter&) = delete;
+
+  void group(const std::string& key) {
+    hid_t lcpl = intermediate_groups();
+    hid_t g = H5Gcreate2(file_, key.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) throw std::runtime_error("fixture: cannot create group " + key);
+    H5Gclose(g);
+    H5Pclose(lcpl);
+  }
+  void float64(const std::string& key, std::vector<hsize_t> dims, const std::vector<double>& v) {
+    raw(key, dims, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.data());
+  }
+  void float32(const std::string& key, std::vector<hsize_t> dims, const std::vector<double>& v) {
+    std::vector<float> f(v.begin(), v.end());
+    raw(key, dims, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, f.data());
+  }
+  void int32(const std::string& key, std::vector<hsize_t> dims, const std::vector<int32_t>& v) {
+    raw(key, dims, H5T_STD_I32LE, H5T_NATIVE_INT32, v.data());
+  }
+  void uint8(const std::string& key, std::vector<hsize_t> dims, const std::vector<uint8_t>& v) {
+    raw(key, dims, H5T_STD_U8LE, H5T_NATIVE_UINT8, v.data());
+  }
+  // numpy bool as h5py stores it: an int8 enum {FALSE: 0, TRUE: 1}.
+  void boolean(const std::string& key, std::vector<hsize_t> dims, const std::vector<int8_t>& v) {
+    hid_t t = H5Tenum_create(H5T_NATIVE_INT8);
+    const int8_t no = 0, yes = 1;
+    H5Tenum_insert(t, "FALSE", &no);
+    H5Tenum_insert(t, "TRUE", &yes);
+    raw(key, dims, t, t, v.data());
+    H5Tclose(t);
+  }
+  void string(const std::string& key, const std::string& text) {
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, text.size() + 1);
+    raw(key, {1}, t, t, text.c_str());
+    H5Tclose(t);
+  }
+
+ private:
+  static hid_t intermediate_groups() {
+    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    return lcpl;
+  }
+  void raw(const std::string& key, const std::vector<hsize_t>& dims, hid_t file_type, hid_t mem_type,
+           const void* data) {
+    hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    hid_t lcpl = intermediate_groups();
+    hid_t ds = H5Dcreate2(file_, key.c_str(), file_type, space, lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    if (ds < 0) throw std::runtime_error("fixture: cannot create " + key);
+    H5Dwrite(ds, mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
+    H5Dclose(ds);
+    H5Pclose(lcpl);
+    H5Sclose(space);
+  }
+  hid_t file_ = -1;
+};
+
+// Runs `f`, which must throw fist::Error whose message contains every one of `parts`.
+template <typename F>
+void expect_error(F&& f, const std::vector<std::string>& parts) {
+  try {
+    f();
+    ADD_FAILURE() << "expected a fist::Error";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    for (const auto& part : parts)
+      EXPECT_NE(message.find(part), std::string::npos) << "message: " << message << "\nlacks: " << part;
+  }
+}
+
+// Random dataset; values rounded to float when stored as float32 so that round trips are exact.
+Dataset random_dataset(int64_t n, Precision precision, bool with_infos, uint64_t seed = 1) {
+  Rng rng(seed);
+  auto value = [&](double scale) {
+    const double x = rng.normal() * scale;
+    return precision == Precision::Float32 ? static_cast<double>(static_cast<float>(x)) : x;
+  };
+  auto fill = [&](int64_t cols, double scale) {
+    Array2D a(n, cols);
+    for (auto& x : a.values) x = value(scale);
+    return a;
+  };
+  Dataset d;
+  d.precision = precision;
+  d.observations = fill(4, 3.0);
+  d.actions = fill(2, 1.0);
+  for (int64_t i = 0; i < n; ++i) {
+    d.rewards.push_back(value(1.0));
+    d.terminals.push_back(i % 17 == 16);
+    d.timeouts.push_back(i % 10 == 9 && i % 17 != 16);
+  }
+  if (with_infos) {
+    d.infos["goal"] = fill(2, 5.0);
+    d.infos["qvel"] = fill(2, 0.1);
+    d.infos["score"] = fill(1, 1.0);
+    d.infos["nested/inner"] = fill(3, 1e-3);
+  }
+  return d;
+}
+
+// Layout facts about a dataset in a written file, read with the C API.
+struct StoredInfo {
+  H5T_class_t type_class;
+  size_t type_size;
+  int rank;
+  int filters;
+};
+StoredInfo stored_info(const std::string& path, const std::string& key) {
+  hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t ds = H5Dopen2(file, key.c_str(), H5P_DEFAULT);
+  hid_t type = H5Dget_type(ds);
+  hid_t space = H5Dget_space(ds);
+  hid_t dcpl = H5Dget_create_plist(ds);
+  StoredInfo info{H5Tget_class(type), H5Tget_size(type), H5Sget_simple_extent_ndims(space), H5Pget_nfilters(dcpl)};
+  H5Pclose(dcpl);
+  H5Sclose(space);
+  H5Tclose(type);
+  H5Dclose(ds);
+  H5Fclose(file);
+  return info;
+}
+
+// A minimal valid D4RL file with `n` rows; callers add or leave out keys through `skip`.
+void write_d4rl_fixture(const std::string& path, int64_t n, const std::string& skip = "",
+                        const std::function<void(FixtureWriter&)>& extra = {}) {
+  FixtureWriter w(path);
+  const auto rows = static_cast<hsize_t>(n);
+  std::vector<double> obs(static_cast<size_t>(n * 2)), act(static_cast<size_t>(n)), rew(static_cast<size_t>(n));
+  for (size_t i = 0; i < obs.size(); ++i) obs[i] = 0.5 * static_cast<double>(i);
+  for (size_t i = 0; i < act.size(); ++i) act[i] = -0.25 * static_cast<double>(i);
+  std::vector<int8_t> flags(static_cast<size_t>(n), 0);
+  if (skip != "observations") w.float32("observations", {rows, 2}, obs);
+  if (skip != "actions") w.float32("actions", {rows, 1}, act);
+  if (skip != "rewards") w.float32("rewards", {rows}, rew);
+  if (skip != "terminals") w.boolean("terminals", {rows}, flags);
+  if (skip != "timeouts") w.boolean("timeouts", {rows}, flags);
+  if (extra) extra(w);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct RoundTripCase {
+  Precision precision;
+  bool gzip;
+};
+
+class Hdf5RoundTrip : public ::testing::TestWithParam<RoundTripCase> {};
+
+TEST_P(Hdf5RoundTrip, WriteThenReadIsBitExact) {
+  TempDir dir;
+  const std::string path = dir.file("data.hdf5");
+  const Dataset original = random_dataset(257, GetParam().precision, /*with_infos=*/true);
+  WriteOptions options;
+  options.gzip = GetParam().gzip;
+  write_d4rl(path, original, options);
+
+  const Dataset loaded = read_d4rl(path);
+  EXPECT_TRUE(loaded == original);
+  EXPECT_EQ(loaded.precision, original.precision);
+  EXPECT_EQ(loaded.infos.size(), 4u);
+  EXPECT_TRUE(read_dataset(path) == original);
+  EXPECT_EQ(detect_layout(path), DatasetLayout::D4RL);
+
+  // Stored types and filters are as documented.
+  const size_t real_size = GetParam().precision == Precision::Float32 ? 4 : 8;
+  for (const char* key : {"observations", "actions", "rewards", "infos/goal", "infos/nested/inner"}) {
+    const StoredInfo info = stored_info(path, key);
+    EXPECT_EQ(info.type_class, H5T_FLOAT) << key;
+    EXPECT_EQ(info.type_size, real_size) << key;
+    EXPECT_EQ(info.filters, GetParam().gzip ? 2 : 0) << key;  // shuffle + deflate
+  }
+  const StoredInfo terminals = stored_info(path, "terminals");
+  EXPECT_EQ(terminals.type_class, H5T_ENUM);
+  EXPECT_EQ(terminals.type_size, 1u);
+  EXPECT_EQ(terminals.rank, 1);
+  EXPECT_EQ(stored_info(path, "rewards").rank, 1);
+
+  // Atomic write: only the target is left behind.
+  int entries = 0;
+  for (const auto& entry : fs::directory_iterator(dir.path())) {
+    (void)entry;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(PrecisionAndGzip, Hdf5RoundTrip,
+                         ::testing::Values(RoundTripCase{Precision::Float32, false},
+                                           RoundTripCase{Precision::Float32, true},
+                                           RoundTripCase{Precision::Float64, false},
+                                           RoundTripCase{Precision::Float64, true}),
+                         [](const ::testing::TestParamInfo<RoundTripCase>& info) {
+                           return std::string(info.param.precision == Precision::Float32 ? "Float32" : "Float64") +
+                                  (info.param.gzip ? "Gzip" : "Plain");
+                         });
+
+TEST(Hdf5Write, OverwritesAnExistingFileAndCompresses) {
+  TempDir dir;
+  const std::string path = dir.file("out/data.hdf5");  // parent directory is created
+  Dataset zeros = random_dataset(5000, Precision::Float64, false);
+  std::fill(zeros.observations.values.begin(), zeros.observations.values.end(), 0.0);
+  write_d4rl(path, random_dataset(10, Precision::Float32, true));
+  write_d4rl(path, zeros);
+  EXPECT_TRUE(read_d4rl(path) == zeros);
+  const auto plain_size = fs::file_size(path);
+  WriteOptions gzip;
+  gzip.gzip = true;
+  gzip.gzip_level = 9;
+  write_d4rl(path, zeros, gzip);
+  EXPECT_TRUE(read_d4rl(path) == zeros);
+  EXPECT_LT(fs::file_size(path), plain_size);
+}
+
+TEST(Hdf5Write, KeepsFloat64InfosOfAFloat32Dataset) {
+  // As in published D4RL files: float32 observations, float64 infos and rewards.
+  TempDir dir;
+  const std::string path = dir.file("mixed.hdf5");
+  Dataset mixed = random_dataset(20, Precision::Float32, true);
+  mixed.infos["qpos"] = Array2D(20, 2);
+  for (auto& x : mixed.infos["qpos"].values) x = 0.1;  // not a float
+  mixed.rewards[3] = 1.0 / 3.0;
+  write_d4rl(path, mixed);
+  EXPECT_TRUE(read_d4rl(path) == mixed);
+  EXPECT_EQ(stored_info(path, "infos/qpos").type_size, 8u);
+  EXPECT_EQ(stored_info(path, "rewards").type_size, 8u);
+  EXPECT_EQ(stored_info(path, "infos/goal").type_size, 4u);
+  EXPECT_EQ(stored_info(path, "observations").type_size, 4u);
+}
+
+TEST(Hdf5Write, RejectsBadInputsWithoutTouchingTheTarget) {
+  TempDir dir;
+  const std::string path = dir.file("data.hdf5");
+  WriteOptions bad_level;
+  bad_level.gzip = true;
+  bad_level.gzip_level = 12;
+  expect_error([&] { write_d4rl(path, random_dataset(4, Precision::Float32, false), bad_level); },
+               {path, "gzip level"});
+
+  Dataset huge = random_dataset(4, Precision::Float32, false);
+  huge.actions.at(2, 1) = 1e300;
+  expect_error([&] { write_d4rl(path, huge); }, {path, "'actions'", "row 2", "float32"});
+
+  Dataset ragged = random_dataset(4, Precision::Float32, false);
+  ragged.rewards.pop_back();
+  expect_error([&] { write_d4rl(path, ragged); }, {path, "'rewards'", "ragged"});
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_TRUE(fs::is_empty(dir.path()));  // no temporary left behind
+}
+
+TEST(Hdf5Read, SkipsInfosWhenAsked) {
+  TempDir dir;
+  const std::string path = dir.file("data.hdf5");
+  const Dataset original = random_dataset(30, Precision::Float32, true);
+  write_d4rl(path, original);
+  ReadOptions options;
+  options.load_infos = false;
+  const Dataset loaded = read_d4rl(path, options);
+  EXPECT_TRUE(loaded.infos.empty());
+  EXPECT_TRUE(loaded.observations == original.observations);
+}
+
+TEST(Hdf5Read, SilencesHdf5ErrorPrintingAndRestoresTheHandler) {
+  TempDir dir;
+  const std::string path = dir.file("no_actions.hdf5");
+  write_d4rl_fixture(path, 3, "actions");
+  H5E_auto2_t before_handler = nullptr;
+  void* before_data = nullptr;
+  H5Eget_auto2(H5E_DEFAULT, &before_handler, &before_data);
+  ::testing::internal::CaptureStderr();
+  EXPECT_THROW(read_d4rl(path), Error);
+  EXPECT_THROW(read_d4rl(dir.file("missing.hdf5")), Error);
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  H5E_auto2_t after_handler = nullptr;
+  void* after_data = nullptr;
+  H5Eget_auto2(H5E_DEFAULT, &after_handler, &after_data);
+  EXPECT_EQ(before_handler, after_handler);
+  EXPECT_EQ(before_data, after_data);
+}
+
+// ---------------------------------------------------------------------------------------------
+// D4RL files as published
+
+TEST(Hdf5D4rl, LoadsColumnShapedFloat64FilesWithBoolFlags) {
+  TempDir dir;
+  const std::string path = dir.file("maze2d.hdf5");
+  {
+    FixtureWriter w(path);
+    w.float64("observations", {4, 3}, {0.1, 0.2, 0.3, 1.1, 1.2, 1.3, 2.1, 2.2, 2.3, 3.1, 3.2, 3.3});
+    w.float64("actions", {4, 2}, {1, -1, 0.5, -0.5, 0.25, -0.25, 0, 0});
+    w.float64("rewards", {4, 1}, {0, 1, 0, 1});
+    w.boolean("terminals", {4, 1}, {0, 0, 1, 0});
+    w.float32("timeouts", {4, 1}, {0, 1, 0, 0});
+    w.float64("infos/goal", {4, 2}, {9, 8, 9, 8, 9, 8, 9, 8});
+    w.float32("infos/action_log_probs", {4}, {-1, -2, -3, -4});
+    w.group("metadata");
+    w.string("metadata/algorithm", "waypoint controller");  // not an info: ignored
+  }
+  const Dataset d = read_d4rl(path);
+  EXPECT_EQ(d.precision, Precision::Float64);
+  EXPECT_EQ(d.size(), 4);
+  EXPECT_EQ(d.observation_dim(), 3);
+  EXPECT_EQ(d.action_dim(), 2);
+  EXPECT_EQ(d.observations.at(2, 1), 2.2);  // float64 kept exactly
+  EXPECT_EQ(d.actions.at(1, 0), 0.5);
+  EXPECT_EQ(d.rewards, (std::vector<double>{0, 1, 0, 1}));
+  EXPECT_EQ(d.terminals, (std::vector<uint8_t>{0, 0, 1, 0}));
+  EXPECT_EQ(d.timeouts, (std::vector<uint8_t>{0, 1, 0, 0}));
+  ASSERT_EQ(d.infos.count("goal"), 1u);
+  EXPECT_EQ(d.infos.at("goal").cols, 2);
+  ASSERT_EQ(d.infos.count("action_log_probs"), 1u);
+  EXPECT_EQ(d.infos.at("action_log_probs").cols, 1);
+  EXPECT_EQ(d.infos.at("action_log_probs").at(3, 0), -4.0);
+}
+
+TEST(Hdf5D4rl, Float32FilesSetFloat32Precision) {
+  TempDir dir;
+  const std::string path = dir.file("f32.hdf5");
+  write_d4rl_fixture(path, 5);
+  const Dataset d = read_d4rl(path);
+  EXPECT_EQ(d.precision, Precision::Float32);
+  EXPECT_EQ(d.observations.at(4, 1), 4.5);
+}
+
+TEST(Hdf5D4rl, AnyNonzeroFlagIsSetWhateverTheStorageType) {
+  TempDir dir;
+  const std::string path = dir.file("flags.hdf5");
+  write_d4rl_fixture(path, 4, "terminals", [](FixtureWriter& w) { w.int32("terminals", {4}, {0, 2, -1, 0}); });
+  EXPECT_EQ(read_d4rl(path).terminals, (std::vector<uint8_t>{0, 1, 1, 0}));
+
+  const std::string path2 = dir.file("flags2.hdf5");
+  write_d4rl_fixture(path2, 3, "timeouts", [](FixtureWriter& w) { w.uint8("timeouts", {3}, {0, 0, 255}); });
+  EXPECT_EQ(read_d4rl(path2).timeouts, (std::vector<uint8_t>{0, 0, 1}));
+}
+
+TEST(Hdf5D4rl, MissingTimeoutsReadAsZeros) {
+  TempDir dir;
+  const std::string path = dir.file("no_timeouts.hdf5");
+  write_d4rl_fixture(path, 6, "timeouts");
+  const Dataset d = read_d4rl(path);
+  EXPECT_EQ(d.timeouts, std::vector<uint8_t>(6, 0));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Minari
+
+// One Minari episode group with `steps` steps; observation row t is (10 * id + t, -t).
+void write_minari_episode(FixtureWriter& w, int id, int steps, bool terminated, bool truncated) {
+  const std::string g = "episode_" + std::to_string(id) + "/";
+  const auto t = static_cast<hsize_t>(steps);
+  std::vector<double> obs, act, rew;
+  for (int i = 0; i <= steps; ++i) {
+    obs.push_back(10.0 * id + i);
+    obs.push_back(-i);
+  }
+  for (int i = 0; i < steps; ++i) {
+    act.push_back(0.5 * i);
+    rew.push_back(id + 0.25 * i);
+  }
+  std::vector<int8_t> terminations(t, 0), truncations(t, 0);
+  if (terminated) terminations.back() = 1;
+  if (truncated) truncations.back() = 1;
+  w.float32(g + "observations", {t + 1, 2}, obs);
+  w.float32(g + "actions", {t, 1}, act);
+  w.float64(g + "rewards", {t}, rew);
+  w.boolean(g + "terminations", {t}, terminations);
+  w.boolean(g + "truncations", {t}, truncations);
+  std::vector<double> success(t + 1, 0.0);  // recorded at reset and after each step
+  success.back() = 1.0;
+  w.float64(g + "infos/success", {t + 1}, success);
+  std::vector<double> per_step(t, id);  // some writers record only per step
+  w.float64(g + "infos/extra/per_step", {t}, per_step);
+}
+
+TEST(Hdf5Minari, FlattensEpisodesInIdOrder) {
+  TempDir dir;
+  const std::string path = dir.file("main_data.hdf5");
+  {
+    FixtureWriter w(path);
+    write_minari_episode(w, 10, 2, /*terminated=*/true, false);
+    write_minari_episode(w, 2, 3, false, /*truncated=*/true);
+    write_minari_episode(w, 7, 2, false, false);  // neither flag: the end is forced anyway
+  }
+  const Dataset d = read_minari(path);
+  ASSERT_EQ(d.size(), 7);
+  EXPECT_EQ(d.precision, Precision::Float32);
+  EXPECT_EQ(d.observation_dim(), 2);
+  EXPECT_EQ(d.action_dim(), 1);
+  // episode_2 (rows 0-2), episode_7 (rows 3-4), episode_10 (rows 5-6); final observations dropped.
+  const std::vector<double> first_column = {20, 21, 22, 70, 71, 100, 101};
+  for (int64_t i = 0; i < d.size(); ++i) EXPECT_EQ(d.observations.at(i, 0), first_column[i]) << "row " << i;
+  EXPECT_EQ(d.actions.at(2, 0), 1.0);
+  EXPECT_EQ(d.rewards, (std::vector<double>{2, 2.25, 2.5, 7, 7.25, 10, 10.25}));
+  EXPECT_EQ(d.terminals, (std::vector<uint8_t>{0, 0, 0, 0, 0, 0, 1}));
+  EXPECT_EQ(d.timeouts, (std::vector<uint8_t>{0, 0, 1, 0, 1, 0, 0}));
+  ASSERT_EQ(d.infos.count("success"), 1u);
+  ASSERT_EQ(d.infos.count("extra/per_step"), 1u);
+  EXPECT_EQ(d.infos.at("success").rows, 7);
+  EXPECT_EQ(d.infos.at("success").values, std::vector<double>(7, 0.0));  // the final info is dropped too
+  EXPECT_EQ(d.infos.at("extra/per_step").values, (std::vector<double>{2, 2, 2, 7, 7, 10, 10}));
+
+  const std::vector<Episode> episodes = split_episodes(d);
+  ASSERT_EQ(episodes.size(), 3u);
+  EXPECT_EQ(episodes[0].length(), 3);
+  EXPECT_EQ(episodes[1].length(), 2);
+  EXPECT_EQ(episodes[2].length(), 2);
+
+  EXPECT_EQ(detect_layout(path), DatasetLayout::Minari);
+  EXPECT_TRUE(read_dataset(path) == d);
+}
+
+TEST(Hdf5Minari, AcceptsTheDatasetDirectory) {
+  TempDir dir;
+  fs::create_directories(dir.path() / "pointmaze-v1" / "data");
+  const std::string path = (dir.path() / "pointmaze-v1" / "data" / "main_data.hdf5").string();
+  {
+    FixtureWriter w(path);
+    write_minari_episode(w, 0, 4, false, true);
+  }
+  const Dataset d = read_dataset((dir.path() / "pointmaze-v1").string());
+  EXPECT_EQ(d.size(), 4);
+  expect_error([&] { read_dataset(dir.path().string()); }, {dir.path().string(), "directory"});
+}
+
+TEST(Hdf5Minari, RejectsDictObservations) {
+  TempDir dir;
+  const std::string path = dir.file("dict.hdf5");
+  {
+    FixtureWriter w(path);
+    w.float32("episode_0/observations/achieved_goal", {3, 2}, {0, 0, 1, 1, 2, 2});
+    w.float32("episode_0/observations/observation", {3, 4}, std::vector<double>(12, 0.0));
+    w.float32("episode_0/actions", {2, 2}, {0, 0, 0, 0});
+    w.float32("episode_0/rewards", {2}, {0, 0});
+    w.boolean("episode_0/terminations", {2}, {0, 0});
+    w.boolean("episode_0/truncations", {2}, {0, 1});
+  }
+  expect_error([&] { read_minari(path); }, {path, "'episode_0/observations'", "group", "dict"});
+  expect_error([&] { read_dataset(path); }, {path, "'episode_0/observations'", "dict"});
+}
+
+TEST(Hdf5Minari, ChecksObservationRowsAndNamesTheEpisodeOfANaN) {
+  TempDir dir;
+  const std::string path = dir.file("short.hdf5");
+  {
+    FixtureWriter w(path);
+    write_minari_episode(w, 0, 2, false, true);
+    w.float32("episode_1/observations", {2, 2}, {0, 0, 1, 1});  // T rows instead of T+1
+    w.float32("episode_1/actions", {2, 1}, {0, 0});
+    w.float32("episode_1/rewards", {2}, {0, 0});
+    w.boolean("episode_1/terminations", {2}, {0, 0});
+    w.boolean("episode_1/truncations", {2}, {0, 1});
+  }
+  expect_error([&] { read_minari(path); }, {path, "'episode_1/observations'", "has 2 rows", "expected 3"});
+
+  const std::string nan_path = dir.file("nan.hdf5");
+  {
+    FixtureWriter w(nan_path);
+    write_minari_episode(w, 0, 2, false, true);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    w.float32("episode_1/observations", {4, 2}, {0, 0, 1, nan, 2, 2, 3, 3});
+    w.float32("episode_1/actions", {3, 1}, {0, 0, 0});
+    w.float32("episode_1/rewards", {3}, {0, 0, 0});
+    w.boolean("episode_1/terminations", {3}, {0, 0, 0});
+    w.boolean("episode_1/truncations", {3}, {0, 0, 1});
+  }
+  expect_error([&] { read_minari(nan_path); }, {nan_path, "episode_1", "'observations'", "row 1", "column 1"});
+}
+
+TEST(Hdf5Minari, FileWithoutEpisodesIsAnError) {
+  TempDir dir;
+  const std::string path = dir.file("d4rl.hdf5");
+  write_d4rl_fixture(path, 3);
+  expect_error([&] { read_minari(path); }, {path, "episode_"});
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad inputs: every message names the file and the key at fault.
+
+TEST(Hdf5Errors, MissingObservations) {
+  TempDir dir;
+  const std::string path = dir.file("no_obs.hdf5");
+  write_d4rl_fixture(path, 3, "observations");
+  expect_error([&] { read_d4rl(path); }, {path, "missing key 'observations'"});
+  expect_error([&] { read_dataset(path); }, {path, "missing key 'observations'"});
+}
+
+TEST(Hdf5Errors, MissingActions) {
+  TempDir dir;
+  const std::string path = dir.file("no_actions.hdf5");
+  write_d4rl_fixture(path, 3, "actions");
+  expect_error([&] { read_d4rl(path); }, {path, "missing key 'actions'"});
+  expect_error([&] { read_dataset(path); }, {path, "missing key 'actions'"});
+}
+
+TEST(Hdf5Errors, RaggedActions) {
+  TempDir dir;
+  const std::string path = dir.file("ragged.hdf5");
+  write_d4rl_fixture(path, 5, "actions", [](FixtureWriter& w) { w.float32("actions", {4, 1}, {0, 0, 0, 0}); });
+  expect_error([&] { read_d4rl(path); }, {path, "'actions'", "4 rows", "5", "ragged"});
+}
+
+TEST(Hdf5Errors, NanRowNamesKeyAndRow) {
+  TempDir dir;
+  const std::string path = dir.file("nan.hdf5");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  write_d4rl_fixture(path, 5, "observations", [&](FixtureWriter& w) {
+    w.float32("observations", {5, 2}, {0, 0, 1, 1, 2, 2, 3, nan, 4, 4});
+  });
+  expect_error([&] { read_d4rl(path); }, {path, "'observations'", "row 3", "column 1"});
+
+  const std::string inf_path = dir.file("inf.hdf5");
+  write_d4rl_fixture(inf_path, 3, "rewards", [&](FixtureWriter& w) {
+    w.float64("rewards", {3}, {0, std::numeric_limits<double>::infinity(), 0});
+  });
+  expect_error([&] { read_d4rl(inf_path); }, {inf_path, "'rewards'", "row 1"});
+
+  const std::string flag_path = dir.file("nan_flag.hdf5");
+  write_d4rl_fixture(flag_path, 3, "terminals", [&](FixtureWriter& w) { w.float32("terminals", {3}, {0, 0, nan}); });
+  expect_error([&] { read_d4rl(flag_path); }, {flag_path, "'terminals'", "row 2"});
+}
+
+TEST(Hdf5Errors, NonHdf5File) {
+  TempDir dir;
+  const std::string path = dir.file("notes.hdf5");
+  std::ofstream(path) << "observations,actions\n1,2\n";
+  expect_error([&] { read_d4rl(path); }, {path, "not an HDF5 file"});
+  expect_error([&] { read_dataset(path); }, {path, "not an HDF5 file"});
+  const std::string empty = dir.file("empty.hdf5");
+  std::ofstream{empty};
+  expect_error([&] { read_dataset(empty); }, {empty, "not an HDF5 file"});
+}
+
+TEST(Hdf5Errors, NonexistentFile) {
+  TempDir dir;
+  const std::string path = dir.file("nowhere/data.hdf5");
+  expect_error([&] { read_d4rl(path); }, {path, "does not exist"});
+  expect_error([&] { read_minari(path); }, {path, "does not exist"});
+  expect_error([&] { read_dataset(path); }, {path, "does not exist"});
+}
+
+TEST(Hdf5Errors, UnknownLayoutListsTheKeysFound) {
+  TempDir dir;
+  const std::string path = dir.file("other.hdf5");
+  {
+    FixtureWriter w(path);
+    w.float32("states", {2, 2}, {0, 0, 0, 0});
+    w.float32("controls", {2, 1}, {0, 0});
+  }
+  expect_error([&] { read_dataset(path); }, {path, "unknown dataset layout", "'states'", "'controls'"});
+  expect_error([&] { detect_layout(path); }, {path, "'states'"});
+  const std::string empty = dir.file("empty.hdf5");
+  { FixtureWriter w(empty); }
+  expect_error([&] { read_dataset(empty); }, {empty, "empty file"});
+}
+
+TEST(Hdf5Errors, WrongRank) {
+  TempDir dir;
+  const std::string path = dir.file("images.hdf5");
+  write_d4rl_fixture(path, 2, "observations",
+                     [](FixtureWriter& w) { w.float32("observations", {2, 2, 2}, std::vector<double>(8, 0.0)); });
+  expect_error([&] { read_d4rl(path); }, {path, "'observations'", "rank", "(2, 2, 2)"});
+
+  const std::string flat = dir.file("flat_actions.hdf5");
+  write_d4rl_fixture(flat, 2, "actions", [](FixtureWriter& w) { w.float32("actions", {2}, {0, 0}); });
+  expect_error([&] { read_d4rl(flat); }, {flat, "'actions'", "rank", "(2,)"});
+
+  const std::string wide = dir.file("wide_rewards.hdf5");
+  write_d4rl_fixture(wide, 2, "rewards", [](FixtureWriter& w) { w.float32("rewards", {2, 2}, {0, 0, 0, 0}); });
+  expect_error([&] { read_d4rl(wide); }, {wide, "'rewards'", "(2, 2)"});
+}
+
+TEST(Hdf5Errors, NonNumericType) {
+  TempDir dir;
+  const std::string path = dir.file("strings.hdf5");
+  write_d4rl_fixture(path, 1, "actions", [](FixtureWriter& w) { w.string("actions", "left"); });
+  expect_error([&] { read_d4rl(path); }, {path, "'actions'", "non-numeric", "string"});
+
+  const std::string info_path = dir.file("string_info.hdf5");
+  write_d4rl_fixture(info_path, 1, "", [](FixtureWriter& w) { w.string("infos/note", "hello"); });
+  expect_error([&] { read_d4rl(info_path); }, {info_path, "'infos/note'", "non-numeric", "load_infos"});
+  ReadOptions skip_infos;
+  skip_infos.load_infos = false;
+  EXPECT_EQ(read_d4rl(info_path, skip_infos).size(), 1);
+}
+
+TEST(Hdf5Errors, ObservationsGroupIsADictSpace) {
+  TempDir dir;
+  const std::string path = dir.file("dict.hdf5");
+  write_d4rl_fixture(path, 2, "observations",
+                     [](FixtureWriter& w) { w.float32("observations/position", {2, 2}, {0, 0, 0, 0}); });
+  expect_error([&] { read_d4rl(path); }, {path, "'observations'", "group"});
+  expect_error([&] { read_dataset(path); }, {path, "'observations'", "group"});
+}
+
+}  // namespace
+}  // namespace fist
