@@ -1,0 +1,98 @@
+#include "fist/agents/dense_network.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "fist/common/error.h"
+
+namespace fist {
+namespace {
+
+typedef float Vec8 __attribute__((vector_size(32)));  // 8 floats; one AVX register where available
+
+inline Vec8 load8(const float* p) {
+  Vec8 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store8(float* p, Vec8 v) { std::memcpy(p, &v, sizeof v); }
+
+inline float activate(float v, Activation act, float slope) {
+  if (act == Activation::Relu) return v > 0.f ? v : 0.f;
+  if (act == Activation::LeakyRelu) return v > 0.f ? v : slope * v;
+  return v;
+}
+
+// y[r, :] = act(b + sum_i x[r, i] * Wt[i, :]), 32 outputs at a time accumulated in four vector
+// registers. Compiled for AVX2+FMA and for the baseline, picked at run time, so one binary is fast
+// on current CPUs and still runs on old ones.
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+void dense_rows(const float* x, int64_t rows, int64_t in, int64_t out, const float* wt, const float* b,
+                Activation act, float slope, float* y) {
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* xr = x + r * in;
+    float* yr = y + r * out;
+    int64_t o0 = 0;
+    for (; o0 + 32 <= out; o0 += 32) {
+      Vec8 a0 = load8(b + o0), a1 = load8(b + o0 + 8), a2 = load8(b + o0 + 16), a3 = load8(b + o0 + 24);
+      const float* w = wt + o0;
+      for (int64_t i = 0; i < in; ++i, w += out) {
+        const Vec8 xi = Vec8{} + xr[i];
+        a0 += xi * load8(w);
+        a1 += xi * load8(w + 8);
+        a2 += xi * load8(w + 16);
+        a3 += xi * load8(w + 24);
+      }
+      store8(yr + o0, a0);
+      store8(yr + o0 + 8, a1);
+      store8(yr + o0 + 16, a2);
+      store8(yr + o0 + 24, a3);
+      for (int64_t j = o0; j < o0 + 32; ++j) yr[j] = activate(yr[j], act, slope);
+    }
+    for (int64_t o = o0; o < out; ++o) {  // the remainder (narrow output layers)
+      float acc = b[o];
+      for (int64_t i = 0; i < in; ++i) acc += xr[i] * wt[i * out + o];
+      yr[o] = activate(acc, act, slope);
+    }
+  }
+}
+
+}  // namespace
+
+void DenseNetwork::add_layer(int64_t in, int64_t out, const float* weight, const float* bias,
+                             Activation activation, float leaky_slope) {
+  if (!layers_.empty() && layers_.back().out != in)
+    throw Error("dense network: layer input " + std::to_string(in) + " does not match the previous output " +
+                std::to_string(layers_.back().out));
+  DenseLayer l;
+  l.in = in;
+  l.out = out;
+  l.weight_t.resize(static_cast<size_t>(in * out));
+  for (int64_t o = 0; o < out; ++o)
+    for (int64_t i = 0; i < in; ++i) l.weight_t[static_cast<size_t>(i * out + o)] = weight[o * in + i];
+  l.bias.assign(bias ? bias : nullptr, bias ? bias + out : nullptr);
+  if (!bias) l.bias.assign(static_cast<size_t>(out), 0.f);
+  l.activation = activation;
+  l.leaky_slope = leaky_slope;
+  layers_.push_back(std::move(l));
+}
+
+int64_t DenseNetwork::max_width() const {
+  int64_t w = 0;
+  for (const auto& l : layers_) w = std::max({w, l.in, l.out});
+  return w;
+}
+
+void DenseNetwork::forward(const float* x, int64_t rows, float* y, float* scratch) const {
+  const int64_t width = max_width();
+  float* buffers[2] = {scratch, scratch + rows * width};
+  const float* in = x;
+  for (size_t k = 0; k < layers_.size(); ++k) {
+    const DenseLayer& l = layers_[k];
+    float* out = (k + 1 == layers_.size()) ? y : buffers[k % 2];
+    dense_rows(in, rows, l.in, l.out, l.weight_t.data(), l.bias.data(), l.activation, l.leaky_slope, out);
+    in = out;
+  }
+}
+
+}  // namespace fist

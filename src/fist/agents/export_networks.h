@@ -1,0 +1,17 @@
+#pragma once
+// Exports trained torch modules to the plain float networks the control loop runs (see
+// dense_network.h): BatchNorm in inference mode is folded into the linear layer before it.
+#include "fist/agents/dense_network.h"
+#include "fist/agents/fist_policy.h"
+#include "fist/models/block_mlp.h"
+#include "fist/models/distance_model.h"
+#include "fist/models/skill_model.h"
+
+namespace fist {
+
+DenseNetwork export_block_mlp(BlockMlpImpl& mlp);
+DenseNetwork export_distance_encoder(DistanceModelImpl& distance);
+// `distance` may be null: the policy can then only use the Euclidean look-up.
+FistNetworks export_fist_networks(SkillModelImpl& model, DistanceModelImpl* distance);
+
+}  // namespace fist

@@ -1,0 +1,93 @@
+#pragma once
+// The semi-parametric FIST policy (paper Algorithm 1; FACTS 3). Every step: find the demo state
+// nearest to the current state (learned distance ||h(s) - h(s')||^2, or Euclidean), look H steps
+// ahead in that demo (clamped to its last state), draw a skill z ~ q_psi(z | s_t, target) (or take
+// its mean), and decode the action pi_theta(a | s_t, z). z is re-selected every k steps.
+//
+// Plain arrays in and out, and all memory is allocated at construction: act() allocates nothing,
+// so it can sit inside a robot's control loop. Up to `max_batch` environments are served at once
+// (one slot each), with the networks batched across them.
+#include <cstdint>
+#include <vector>
+
+#include "fist/agents/batch_policy.h"
+#include "fist/agents/dense_network.h"
+#include "fist/common/rng.h"
+#include "fist/data/dataset.h"
+
+namespace fist {
+
+// The trained networks of a FIST agent, exported for inference.
+struct FistNetworks {
+  DenseNetwork decoder;           // cat(s, z) -> a
+  DenseNetwork inverse;           // cat(s_t, s_t+H) -> (mu, log sigma) of z
+  DenseNetwork distance_encoder;  // s -> h(s); empty: Euclidean look-up only
+  int64_t state_dim = 0, action_dim = 0, latent_dim = 0;
+  float log_sigma_min = -10.f, log_sigma_max = 2.f;
+};
+
+enum class LookupDistance { Learned, Euclidean };
+
+struct FistPolicyOptions {
+  int64_t horizon = 10;                   // H: look-ahead along the demo
+  LookupDistance distance = LookupDistance::Learned;
+  bool sample_z = true;                   // sample z (the authors' code) or take the mean
+  int reselect_every = 1;                 // k: env steps between skill re-selections
+  int64_t max_batch = 1;                  // environments served at once
+};
+
+class FistPolicy final : public BatchPolicy {
+ public:
+  // `demos` holds the demonstrations, `demo_episodes` their row ranges; every demo state is pooled.
+  FistPolicy(FistNetworks networks, const Dataset& demos, const std::vector<Episode>& demo_episodes,
+             const FistPolicyOptions& options);
+
+  // Starts a new episode in `slot`: re-selects z at the next step, reseeds z sampling.
+  void reset(int64_t slot, uint64_t seed) override;
+  int64_t max_batch() const override { return options_.max_batch; }
+  void reset(uint64_t seed) { reset(0, seed); }
+  // One control step for slot 0: observation [S] -> action [A].
+  void act(const double* observation, double* action) { act_batch(1, observation, action); }
+  // One control step for slots 0..n-1: observations [n, S] -> actions [n, A].
+  void act_batch(int64_t n, const double* observations, double* actions) override;
+  // Like act_batch, but conditions on caller-given targets [n, S] instead of the demo look-ahead
+  // (the paper's FIST-oracle ablation; tests).
+  void act_batch_with_targets(int64_t n, const double* observations, const double* targets, double* actions);
+
+  // The pooled demo state nearest to `observation` under the policy's distance.
+  int64_t nearest_demo_state(const double* observation);
+  // The pooled index H steps after `index` within its demo, clamped to the demo's last state.
+  int64_t lookahead_index(int64_t index) const { return lookahead_[static_cast<size_t>(index)]; }
+  const float* demo_state(int64_t index) const { return pool_.data() + index * state_dim_; }
+  int64_t demo_state_count() const { return pool_size_; }
+  const FistPolicyOptions& options() const { return options_; }
+
+ private:
+  // Marks the slots among 0..n-1 whose skill is due for re-selection; returns how many.
+  int64_t due_slots(int64_t n);
+  // The pooled index nearest to a query already in look-up space (h(s), or s for Euclidean).
+  int64_t nearest_in_pool(const float* query);
+  // Runs the inverse model on the rows gathered in inverse_in_ and draws z for the due slots.
+  void sample_skills();
+  void decode(int64_t n, const double* observations, double* actions);
+
+  FistNetworks nets_;
+  FistPolicyOptions options_;
+  int64_t state_dim_, action_dim_, latent_dim_, pool_size_;
+  std::vector<float> pool_;           // [P, S] demo states
+  std::vector<float> pool_embedded_;  // [P, E] h(demo state), or the states for Euclidean
+  std::vector<float> pool_by_dim_;    // the same, transposed to [E, P] for the vectorised scan
+  std::vector<float> pool_norms_;     // [P] squared norms of the pooled embeddings
+  std::vector<float> distances_;      // [P] scratch
+  std::vector<int64_t> lookahead_;    // [P] pooled index of the look-ahead target
+  int64_t embed_dim_;
+  // Per slot.
+  std::vector<Rng> rngs_;
+  std::vector<int> steps_since_select_;
+  std::vector<float> z_;  // [B, Z]
+  // Scratch, sized for max_batch.
+  std::vector<float> obs_f_, embedded_, inverse_in_, inverse_out_, decoder_in_, decoder_out_, scratch_;
+  std::vector<int64_t> selecting_;  // slots that re-select z this step
+};
+
+}  // namespace fist

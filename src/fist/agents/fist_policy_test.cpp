@@ -1,0 +1,129 @@
+#include "fist/agents/fist_policy.h"
+
+#include <gtest/gtest.h>
+
+#include "fist/agents/export_networks.h"
+#include "fist/common/error.h"
+#include "fist/models/torch_setup.h"
+
+namespace fist {
+namespace {
+
+// A skill model with BatchNorm statistics that are not the identity, in eval mode.
+SkillModel trained_looking_model() {
+  seed_torch(5);
+  auto model = SkillModel(SkillModelConfig::maze(4, 2));
+  model->train();
+  torch::NoGradGuard no_grad;
+  for (int k = 0; k < 5; ++k) {  // a few forward passes in train mode move the running stats
+    SkillBatch b{torch::randn({64, 11, 4}) * 3 + 1, torch::randn({64, 10, 2})};
+    model->forward(b);
+  }
+  model->eval();
+  return model;
+}
+
+Dataset line_demos() {
+  // Two demos along x: 0..9 (10 states) and 100..104 (5 states).
+  Dataset d;
+  d.observations = Array2D(15, 4);
+  d.actions = Array2D(15, 2);
+  d.rewards.assign(15, 0);
+  d.terminals.assign(15, 0);
+  d.timeouts.assign(15, 0);
+  for (int t = 0; t < 10; ++t) d.observations.at(t, 0) = t;
+  for (int t = 0; t < 5; ++t) d.observations.at(10 + t, 0) = 100 + t;
+  d.terminals[9] = d.terminals[14] = 1;
+  return d;
+}
+
+}  // namespace
+
+TEST(ExportNetworks, DenseNetworksMatchTorchInEvalMode) {
+  set_torch_threads(1);
+  auto model = trained_looking_model();
+  auto distance = DistanceModel(DistanceModelConfig::for_state_dim(4));
+  const FistNetworks nets = export_fist_networks(*model, distance.get());
+  torch::NoGradGuard no_grad;
+  const auto s = torch::randn({7, 4}) * 2, g = torch::randn({7, 4}) * 2, z = torch::randn({7, 10});
+  auto compare = [](const DenseNetwork& net, const torch::Tensor& in, const torch::Tensor& expected) {
+    std::vector<float> out(static_cast<size_t>(expected.numel())), scratch(static_cast<size_t>(net.scratch_floats(in.size(0))));
+    const auto x = in.contiguous();
+    net.forward(x.data_ptr<float>(), in.size(0), out.data(), scratch.data());
+    const auto got = torch::from_blob(out.data(), expected.sizes(), torch::kFloat32);
+    EXPECT_TRUE(torch::allclose(got, expected, 1e-4, 1e-4)) << (got - expected).abs().max().item<float>();
+  };
+  compare(nets.decoder, torch::cat({s, z}, 1), model->decoder->forward(s, z));
+  const auto q = model->inverse->forward(s, g);
+  compare(nets.inverse, torch::cat({s, g}, 1), torch::cat({q.mu, q.log_sigma}, 1));
+  compare(nets.distance_encoder, s, distance->embed(s));
+}
+
+TEST(FistPolicy, LookAheadPicksTheNearestDemoStateAndClampsAtTheDemoEnd) {
+  auto model = trained_looking_model();
+  const Dataset demos = line_demos();
+  FistPolicyOptions o;
+  o.distance = LookupDistance::Euclidean;
+  o.horizon = 3;
+  FistPolicy policy(export_fist_networks(*model, nullptr), demos, split_episodes(demos), o);
+  EXPECT_EQ(policy.demo_state_count(), 15);
+  const double near_four[4] = {4.2, 0.0, 0.0, 0.0};
+  const int64_t i = policy.nearest_demo_state(near_four);
+  EXPECT_EQ(i, 4);
+  EXPECT_EQ(policy.lookahead_index(i), 7);  // 3 steps later in the same demo
+  EXPECT_EQ(policy.lookahead_index(8), 9);  // clamped at the first demo's last state
+  const double near_103[4] = {102.6, 0.0, 0.0, 0.0};
+  const int64_t j = policy.nearest_demo_state(near_103);
+  EXPECT_EQ(j, 13);
+  EXPECT_EQ(policy.lookahead_index(j), 14);  // never crosses into another demo
+  EXPECT_EQ(policy.lookahead_index(10), 13);
+}
+
+TEST(FistPolicy, LearnedLookupUsesTheEmbedding) {
+  auto model = trained_looking_model();
+  auto distance = DistanceModel(DistanceModelConfig::for_state_dim(4));
+  const Dataset demos = line_demos();
+  FistPolicyOptions o;
+  FistPolicy policy(export_fist_networks(*model, distance.get()), demos, split_episodes(demos), o);
+  // The nearest pooled state under ||h(s) - h(s')||^2, computed with torch.
+  torch::NoGradGuard no_grad;
+  const double obs[4] = {50.0, 1.0, 0.5, -0.5};
+  const auto q = distance->embed(torch::tensor({50.f, 1.f, 0.5f, -0.5f}).unsqueeze(0));
+  const auto pool = torch::from_blob(const_cast<float*>(policy.demo_state(0)), {15, 4}, torch::kFloat32);
+  const int64_t expected = (distance->embed(pool) - q).pow(2).sum(1).argmin().item<int64_t>();
+  EXPECT_EQ(policy.nearest_demo_state(obs), expected);
+}
+
+TEST(FistPolicy, SameSeedSameActionsAndReselectionInterval) {
+  auto model = trained_looking_model();
+  const Dataset demos = line_demos();
+  FistPolicyOptions o;
+  o.distance = LookupDistance::Euclidean;
+  o.reselect_every = 5;
+  o.max_batch = 2;
+  FistPolicy a(export_fist_networks(*model, nullptr), demos, split_episodes(demos), o);
+  a.reset(0, 7);
+  a.reset(1, 7);
+  const double obs[8] = {1, 0, 0, 0, 1, 0, 0, 0};
+  double act[4];
+  a.act_batch(2, obs, act);
+  EXPECT_EQ(act[0], act[2]);  // same seed, same state: same action in both slots
+  EXPECT_EQ(act[1], act[3]);
+  // Within the interval z is kept: the same state gives the same action.
+  double again[4];
+  a.act_batch(2, obs, again);
+  EXPECT_EQ(again[0], act[0]);
+  EXPECT_THROW(a.act_batch(3, obs, act), Error);
+  // With mean z the action does not depend on the seed.
+  o.sample_z = false;
+  o.max_batch = 1;
+  FistPolicy m(export_fist_networks(*model, nullptr), demos, split_episodes(demos), o);
+  double m1[2], m2[2];
+  m.reset(1);
+  m.act(obs, m1);
+  m.reset(2);
+  m.act(obs, m2);
+  EXPECT_EQ(m1[0], m2[0]);
+}
+
+}  // namespace fist
