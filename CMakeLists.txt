@@ -31,7 +31,7 @@ target_link_libraries(fist_lib
   PUBLIC ${TORCH_LIBRARIES} mujoco::mujoco hdf5::hdf5 PkgConfig::CAIRO nlohmann_json::nlohmann_json)
 
 # Torch headers are heavy: precompile them once, and only for the folders that use torch.
-set(FIST_TORCH_DIRS models training agents)
+set(FIST_TORCH_DIRS models training agents experiments)
 target_precompile_headers(fist_lib PRIVATE <torch/torch.h>)
 foreach(src ${FIST_SOURCES})
   set(uses_torch OFF)

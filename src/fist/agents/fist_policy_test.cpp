@@ -127,3 +127,64 @@ TEST(FistPolicy, SameSeedSameActionsAndReselectionInterval) {
 }
 
 }  // namespace fist
+
+#include "fist/envs/maze_data.h"
+#include "fist/envs/point_maze.h"
+#include "fist/models/batches.h"
+#include "fist/training/window_sampler.h"
+
+namespace fist {
+
+// With the look-ahead target given by the oracle (the paper's FIST-oracle setting), a skill model
+// trained briefly on U-maze data drives the point around the U to the goal.
+TEST(FistPolicy, ReachesTheGoalOfATinyMazeWithOracleTargets) {
+  set_torch_threads(1);
+  seed_torch(0);
+  const auto layout = MazeLayout::builtin("umaze");
+  MazeDataConfig dc;
+  dc.transitions = 60000;
+  dc.seed = 2;
+  const Dataset data = generate_maze_data(layout, dc);
+  WindowSampler sampler(data, split_episodes(data));
+  auto config = SkillModelConfig::maze(4, 2);
+  config.decoder_hidden = config.inverse_hidden = 64;
+  config.encoder_hidden = config.encoder_step_width = 64;
+  config.decoder_blocks = 2;
+  config.inverse_blocks = 2;
+  auto model = SkillModel(config);
+  torch::optim::Adam opt(model->parameters(), torch::optim::AdamOptions(1e-3));
+  Rng rng(1);
+  for (int step = 0; step < 800; ++step) {
+    const auto batch = sample_skill_batch(sampler, rng, 256);
+    auto losses = model->loss(batch);
+    opt.zero_grad();
+    losses.total.backward();
+    opt.step();
+  }
+  model->eval();
+  Dataset no_demos = data;  // the pool is unused with oracle targets, but the policy needs one
+  FistPolicyOptions o;
+  o.distance = LookupDistance::Euclidean;
+  o.sample_z = false;
+  FistPolicy policy(export_fist_networks(*model, nullptr), no_demos, {{0, 100}}, o);
+  OracleLookahead oracle(layout);
+  PointMaze env(layout);
+  const std::array<double, 2> goal{3.0, 1.0};
+  int reached = 0;
+  for (int trial = 0; trial < 3; ++trial) {
+    env.reset_to(1.0 + 0.05 * trial, 1.0);
+    env.set_target(goal[0], goal[1]);
+    policy.reset(trial);
+    double obs[4], target[4], action[2];
+    for (int t = 0; t < 600 && !env.success(); ++t) {
+      env.observation(obs);
+      oracle.predict(obs, goal, 10, target);
+      policy.act_batch_with_targets(1, obs, target, action);
+      env.step(action);
+    }
+    reached += env.success() ? 1 : 0;
+  }
+  EXPECT_EQ(reached, 3);
+}
+
+}  // namespace fist
