@@ -52,6 +52,23 @@ int control_step_benchmark(const cli::Argv& argv) {
   std::sort(micros.begin(), micros.end());
   const double median = micros[micros.size() / 2], p99 = micros[micros.size() * 99 / 100];
 
+  // Where the time goes: each exported network alone at batch 1.
+  const FistNetworks nets = export_fist_networks(*model, distance.get());
+  auto time_network = [&](const DenseNetwork& net) {
+    std::vector<float> in(static_cast<size_t>(net.input_dim()), 0.5f), out(static_cast<size_t>(net.output_dim())),
+        scratch(static_cast<size_t>(net.scratch_floats(1)));
+    std::vector<double> t(2000);
+    for (auto& v : t) {
+      const auto t0 = clock::now();
+      net.forward(in.data(), 1, out.data(), scratch.data());
+      v = std::chrono::duration<double, std::micro>(clock::now() - t0).count();
+    }
+    std::sort(t.begin(), t.end());
+    return t[t.size() / 2];
+  };
+  const double inverse_us = time_network(nets.inverse), decoder_us = time_network(nets.decoder),
+               embed_us = time_network(nets.distance_encoder);
+
   std::vector<double> obs_b(static_cast<size_t>(4 * batch)), act_b(static_cast<size_t>(2 * batch));
   for (auto& v : obs_b) v = rng.uniform(0, 7);
   const int64_t rounds = std::max<int64_t>(1, steps / batch);
@@ -62,10 +79,14 @@ int control_step_benchmark(const cli::Argv& argv) {
               "%.0f steps/s at batch %lld\n",
               static_cast<long long>(policy.demo_state_count()), args.str("distance").c_str(), median, p99, batched,
               static_cast<long long>(batch));
+  std::printf("median per network at batch 1: inverse %.2f us, decoder %.2f us, distance encoder %.2f us "
+              "(the rest of a step is the scan over the pooled demo states)\n",
+              inverse_us, decoder_us, embed_us);
   if (!args.str("json").empty()) {
     nlohmann::json j = {{"benchmark", "control-step"}, {"demo_states", policy.demo_state_count()},
                         {"distance", args.str("distance")}, {"median_us", median}, {"p99_us", p99},
-                        {"batch", batch}, {"batched_steps_per_second", batched}};
+                        {"batch", batch}, {"batched_steps_per_second", batched},
+                        {"inverse_us", inverse_us}, {"decoder_us", decoder_us}, {"distance_encoder_us", embed_us}};
     write_text_atomically(args.str("json"), j.dump(2) + "\n");
   }
   return 0;

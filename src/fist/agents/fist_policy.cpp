@@ -2,10 +2,49 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 
 #include "fist/common/error.h"
 
 namespace fist {
+namespace {
+
+constexpr int64_t kBlock = 64;  // pooled states scored together, their scores held in registers
+typedef float Vec8 __attribute__((vector_size(32)));
+
+// Scores s_p = ||e_p||^2 - 2 q . e_p (= ||q - e_p||^2 - ||q||^2, so the same order) over the pool
+// stored block-major ([P/64][E][64], padded with +inf norms) and returns the best index. Each block's
+// 64 scores stay in eight vector registers while the E dimensions stream past. Compiled for
+// AVX2+FMA and for the baseline, picked at run time.
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+int64_t nearest_in_blocks(const float* q, const float* blocks, const float* norms, int64_t block_count, int64_t dims) {
+  float best = __builtin_inff();
+  int64_t best_index = 0;
+  for (int64_t b = 0; b < block_count; ++b) {
+    const float* e = blocks + b * dims * kBlock;
+    Vec8 acc[8];
+    for (int j = 0; j < 8; ++j) std::memcpy(&acc[j], norms + b * kBlock + 8 * j, sizeof(Vec8));
+    for (int64_t k = 0; k < dims; ++k, e += kBlock) {
+      const Vec8 qk = Vec8{} + (-2.f * q[k]);
+      for (int j = 0; j < 8; ++j) {
+        Vec8 v;
+        std::memcpy(&v, e + 8 * j, sizeof v);
+        acc[j] += qk * v;
+      }
+    }
+    float scores[kBlock];
+    std::memcpy(scores, acc, sizeof scores);
+    for (int64_t j = 0; j < kBlock; ++j)
+      if (scores[j] < best) {
+        best = scores[j];
+        best_index = b * kBlock + j;
+      }
+  }
+  return best_index;
+}
+
+}  // namespace
 
 FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::vector<Episode>& demo_episodes,
                        const FistPolicyOptions& options)
@@ -45,15 +84,19 @@ FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::v
     embed_dim_ = state_dim_;
     pool_embedded_ = pool_;
   }
-  pool_by_dim_.resize(pool_embedded_.size());
-  pool_norms_.assign(static_cast<size_t>(pool_size_), 0.f);
-  distances_.resize(static_cast<size_t>(pool_size_));
-  for (int64_t p = 0; p < pool_size_; ++p)
+  // Block-major copy of the pooled look-up vectors for the scan; padding never wins (+inf norm).
+  const int64_t blocks = (pool_size_ + kBlock - 1) / kBlock;
+  pool_blocks_.assign(static_cast<size_t>(blocks * kBlock * embed_dim_), 0.f);
+  pool_norms_.assign(static_cast<size_t>(blocks * kBlock), std::numeric_limits<float>::infinity());
+  for (int64_t p = 0; p < pool_size_; ++p) {
+    float norm = 0.f;
     for (int64_t k = 0; k < embed_dim_; ++k) {
       const float v = pool_embedded_[static_cast<size_t>(p * embed_dim_ + k)];
-      pool_by_dim_[static_cast<size_t>(k * pool_size_ + p)] = v;
-      pool_norms_[static_cast<size_t>(p)] += v * v;
+      pool_blocks_[static_cast<size_t>(((p / kBlock) * embed_dim_ + k) * kBlock + p % kBlock)] = v;
+      norm += v * v;
     }
+    pool_norms_[static_cast<size_t>(p)] = norm;
+  }
   rngs_.resize(static_cast<size_t>(B));
   steps_since_select_.assign(static_cast<size_t>(B), 0);
   for (int64_t b = 0; b < B; ++b) reset(b, static_cast<uint64_t>(b));
@@ -78,24 +121,10 @@ void FistPolicy::reset(int64_t slot, uint64_t seed) {
   steps_since_select_[static_cast<size_t>(slot)] = options_.reselect_every;  // select at the next step
 }
 
-namespace {
-// d[p] = ||e_p||^2 - 2 q . e_p (= ||q - e_p||^2 - ||q||^2, the same order), over the pool stored
-// dimension-major so the loop runs over pooled states and vectorises.
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-void pool_scores(const float* q, const float* by_dim, const float* norms, int64_t pool, int64_t dims, float* d) {
-  for (int64_t p = 0; p < pool; ++p) d[p] = norms[p];
-  for (int64_t k = 0; k < dims; ++k) {
-    const float qk = -2.f * q[k];
-    const float* e = by_dim + k * pool;
-    for (int64_t p = 0; p < pool; ++p) d[p] += qk * e[p];
-  }
-}
-}  // namespace
 
 int64_t FistPolicy::nearest_in_pool(const float* q) {
-  float* d = distances_.data();
-  pool_scores(q, pool_by_dim_.data(), pool_norms_.data(), pool_size_, embed_dim_, d);
-  return std::min_element(d, d + pool_size_) - d;
+  return nearest_in_blocks(q, pool_blocks_.data(), pool_norms_.data(), (pool_size_ + kBlock - 1) / kBlock,
+                           embed_dim_);
 }
 
 int64_t FistPolicy::nearest_demo_state(const double* observation) {

@@ -76,9 +76,8 @@ class FistPolicy final : public BatchPolicy {
   int64_t state_dim_, action_dim_, latent_dim_, pool_size_;
   std::vector<float> pool_;           // [P, S] demo states
   std::vector<float> pool_embedded_;  // [P, E] h(demo state), or the states for Euclidean
-  std::vector<float> pool_by_dim_;    // the same, transposed to [E, P] for the vectorised scan
-  std::vector<float> pool_norms_;     // [P] squared norms of the pooled embeddings
-  std::vector<float> distances_;      // [P] scratch
+  std::vector<float> pool_blocks_;    // the same, block-major [P/64][E][64], for the vectorised scan
+  std::vector<float> pool_norms_;     // [P rounded up to 64] squared norms; +inf for the padding
   std::vector<int64_t> lookahead_;    // [P] pooled index of the look-ahead target
   int64_t embed_dim_;
   // Per slot.
