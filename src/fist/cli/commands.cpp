@@ -36,6 +36,9 @@ int run(int argc, char** argv) {
   const std::vector<Subcommand> top = {
       {"maze", "PointMaze: layouts, offline data, demonstrations, pictures", maze_command},
       {"dataset", "inspect D4RL / Minari dataset files", dataset_command},
+      {"train", "train the skill model or the contrastive distance", train_command},
+      {"finetune", "fine-tune a pretrained skill model on demonstrations", finetune_command},
+      {"reproduce", "reproduce the paper's experiments end to end", reproduce_command},
       {"version", "print the version", version_command},
   };
   try {

@@ -10,6 +10,9 @@ using Argv = std::vector<std::string>;
 
 int maze_command(const Argv& argv);
 int dataset_command(const Argv& argv);
+int train_command(const Argv& argv);
+int finetune_command(const Argv& argv);
+int reproduce_command(const Argv& argv);
 
 // Runs `fist argv...`; returns the process exit code. Errors are printed, never thrown.
 int run(int argc, char** argv);

@@ -17,6 +17,11 @@ class Progress {
     done_ = done;
     if ((++calls_ & 1023) == 0 || done == total_) maybe_print(extra, false);
   }
+  // For slow loops (a training step): checks the clock on every call.
+  void tick(int64_t done, const std::string& extra = "") {
+    done_ = done;
+    maybe_print(extra, false);
+  }
   // Prints the final line (rate over the whole run).
   void finish(const std::string& extra = "");
   double elapsed_seconds() const;

@@ -1,0 +1,61 @@
+// `fist reproduce pointmaze`: the paper's PointMaze experiment end to end, with a results table.
+#include <cstdio>
+#include <filesystem>
+
+#include "fist/cli/args.h"
+#include "fist/cli/commands.h"
+#include "fist/common/atomic_file.h"
+#include "fist/common/error.h"
+#include "fist/experiments/pointmaze_reproduction.h"
+
+namespace fist::cli {
+namespace {
+
+int pointmaze_command(const Argv& argv) {
+  Args args("fist reproduce pointmaze [--region left|right|bottom|all] [--budget quick|paper] [options]",
+            "Reproduces the paper's PointMaze results (Table 4) for FIST: offline data on the blocked maze, demos, "
+            "skill and distance pretraining, fine-tuning, evaluation. Each stage is cached by its settings under "
+            "--work-dir, so a rerun skips what is done; a results table (markdown) is written beside them.");
+  args.option("region", "left", "left, right, bottom or all")
+      .option("budget", "quick", "quick (minutes) or paper (the long setting)")
+      .option("work-dir", "runs/pointmaze", "where stages and results go (<work-dir>/<budget>/<region>/...)")
+      .option("seed", "0", "random seed of every stage")
+      .option("threads", "1", "torch threads for training")
+      .option("finetune", "all", "fine-tune all parameters (the paper) or only the inverse model (inverse)")
+      .flag("quiet", "no progress lines");
+  if (!args.parse(argv)) return 0;
+  std::vector<std::string> regions;
+  if (args.str("region") == "all")
+    regions = maze_region_names();
+  else
+    regions = {maze_region(args.str("region")).name};
+  PointMazeReproductionOptions o;
+  o.budget = pointmaze_budget(args.str("budget"));
+  o.work_dir = args.str("work-dir") + "/" + o.budget.name;
+  o.seed = args.seed("seed");
+  o.threads = static_cast<int>(args.integer("threads"));
+  o.finetune = args.str("finetune");
+  if (o.finetune != "all" && o.finetune != "inverse")
+    throw Error("--finetune must be all or inverse, got '" + o.finetune + "'");
+  o.progress = !args.is_set("quiet");
+  std::vector<PointMazeRegionResult> results;
+  for (const auto& r : regions) {
+    o.region = r;
+    results.push_back(reproduce_pointmaze_region(o));
+  }
+  const std::string md = pointmaze_results_markdown(results, o.budget);
+  const std::string path = o.work_dir + "/results_" + args.str("region") + ".md";
+  write_text_atomically(path, md);
+  std::printf("%s\nwritten to %s (per-region details: result.json, eval_fist.csv, rollouts.png in %s/<region>/)\n",
+              md.c_str(), path.c_str(), o.work_dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int reproduce_command(const Argv& argv) {
+  return dispatch("fist reproduce", {{"pointmaze", "the paper's PointMaze experiment (Table 4)", pointmaze_command}},
+                  argv);
+}
+
+}  // namespace fist::cli

@@ -1,0 +1,212 @@
+#include "fist/training/distance_trainer.h"
+
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/atomic_file.h"
+#include "fist/common/error.h"
+#include "fist/common/rng.h"
+#include "fist/models/allocator.h"
+#include "fist/models/torch_setup.h"
+#include "fist/training/checkpoint.h"
+#include "fist/training/window_sampler.h"
+
+namespace fist {
+namespace {
+
+using Json = nlohmann::ordered_json;
+constexpr const char* kModelKind = "distance_model";
+
+torch::Tensor labels_for(int64_t rows) { return torch::arange(rows, torch::TensorOptions().dtype(torch::kLong)); }
+
+}  // namespace
+
+DistanceModelConfig read_distance_model_config(const std::string& model_path) {
+  auto file = open_model_file(model_path, kModelKind);
+  return distance_model_config_from_json(file.config_json, model_path + " (model config)");
+}
+
+DistanceModel load_distance_model(const std::string& model_path) {
+  auto file = open_model_file(model_path, kModelKind);
+  const auto config = distance_model_config_from_json(file.config_json, model_path + " (model config)");
+  TorchRngGuard keep_caller_stream;  // construction draws initial weights
+  DistanceModel model(config);
+  load_model_weights(file, model_path, *model);
+  model->eval();
+  return model;
+}
+
+double distance_top1(DistanceModel& model, const DistanceBatch& batch) {
+  torch::NoGradGuard no_grad;
+  const auto logits = model->logits(batch.anchors, batch.positives);
+  return logits.argmax(1).eq(labels_for(logits.size(0))).to(torch::kFloat64).mean().item<double>();
+}
+
+TrainingResult train_distance(const Dataset& data, const Dataset* demos, const DistanceTrainingConfig& config,
+                              const std::string& out_dir, const std::string& init_model) {
+  return train_distance(data, demos, config, out_dir, init_model, TrainingHooks{});
+}
+
+TrainingResult train_distance(const Dataset& data, const Dataset* demos, const DistanceTrainingConfig& given,
+                              const std::string& out_dir, const std::string& init_model, const TrainingHooks& hooks) {
+  keep_freed_memory_for_reuse();
+  set_torch_threads(given.threads);
+  DistanceTrainingConfig config = given;
+  config.validate();
+  if (data.size() == 0) throw Error("train distance: the dataset is empty");
+  data.validate("train distance: data");
+  if (demos) demos->validate("train distance: demos");
+  const bool finetuning = !init_model.empty();
+  if (finetuning) {
+    config.model = read_distance_model_config(init_model);
+    if (config.model.state_dim != data.observation_dim())
+      throw Error(init_model + ": model is for states of " + std::to_string(config.model.state_dim) +
+                  " dims, the data has " + std::to_string(data.observation_dim()));
+  } else {
+    config.model.state_dim = data.observation_dim();
+  }
+  config.model.validate();
+  if (demos && demos->observation_dim() != data.observation_dim())
+    throw Error("train distance: demos have states of " + std::to_string(demos->observation_dim()) +
+                " dims, the data " + std::to_string(data.observation_dim()));
+
+  const PairSamplerOptions pair_options{config.horizon, WindowSampling::UniformWindow, config.offset};
+  const auto episodes = split_episodes(data);
+  const DistancePairSampler sampler(data, episodes, pair_options);
+  std::unique_ptr<DistancePairSampler> demo_sampler;
+  int64_t demo_rows = 0;
+  if (demos && config.demo_fraction > 0) {
+    try {
+      demo_sampler = std::make_unique<DistancePairSampler>(*demos, split_episodes(*demos), pair_options);
+    } catch (const Error& e) {
+      throw Error(std::string("train distance: the demos offer no pair: ") + e.what());
+    }
+    demo_rows = std::llround(config.demo_fraction * static_cast<double>(config.batch_size));
+  }
+  const int64_t data_rows = config.batch_size - demo_rows;
+
+  Json resolved = Json::parse(to_json(config));
+  Json inputs;
+  inputs["data_rows"] = data.size();
+  inputs["data_episodes"] = episodes.size();
+  inputs["data_fingerprint"] = dataset_fingerprint(data);
+  if (demos) {
+    inputs["demo_rows"] = demos->size();
+    inputs["demo_fingerprint"] = dataset_fingerprint(*demos);
+    inputs["demo_pairs_per_batch"] = demo_rows;
+  }
+  if (finetuning) {
+    inputs["init_model"] = init_model;
+    inputs["init_model_fingerprint"] = file_fingerprint(init_model);
+  }
+  resolved["inputs"] = inputs;
+  const RunPaths paths(out_dir);
+  const RunStart start = prepare_run_directory(paths, resolved.dump(2) + "\n");
+  if (start == RunStart::Cached) {
+    auto result = training_result_from_json(read_text_file(paths.result), paths.result);
+    result.from_cache = true;
+    result.model_path = paths.model;
+    return result;
+  }
+
+  seed_torch(config.seed);
+  DistanceModel model(config.model);
+  if (finetuning) {
+    auto file = open_model_file(init_model, kModelKind);
+    load_model_weights(file, init_model, *model);
+  }
+  model->train();
+  const auto trainable = model->parameters();
+  torch::optim::Adam optimizer(trainable, torch::optim::AdamOptions(config.learning_rate));
+
+  Rng rng(derive_seed(config.seed, 1));
+  LoopBookkeeping book;
+  if (start == RunStart::Resume) {
+    TrainerState state = load_checkpoint(paths.checkpoint, *model, optimizer);
+    rng.set_state(state.rng);
+    set_torch_cpu_rng_state(state.torch_rng);
+    book = LoopBookkeeping::from_json(state.extra_json, state.step, paths.checkpoint);
+    if (book.step > config.steps)
+      throw Error(paths.checkpoint + ": checkpoint is at step " + std::to_string(book.step) + ", beyond the run's " +
+                  std::to_string(config.steps) + " steps");
+  }
+  JsonlLog log(paths.log, start == RunStart::Resume ? book.step : -1);
+
+  const std::string what = "train distance (" + out_dir + ")";
+  LoopTimer timer(book, config.steps, config.batch_size, finetuning ? "finetune distance" : "train distance",
+                  config.progress, "pairs");
+  const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+  const int64_t state_dim = config.model.state_dim;
+  const auto labels = labels_for(config.batch_size);
+
+  for (int64_t step = book.step + 1; step <= config.steps; ++step) {
+    DistanceBatch batch{torch::empty({config.batch_size, state_dim}, f32),
+                        torch::empty({config.batch_size, state_dim}, f32)};
+    float* anchors = batch.anchors.data_ptr<float>();
+    float* positives = batch.positives.data_ptr<float>();
+    if (data_rows > 0) sampler.sample_pairs(rng, data_rows, anchors, positives);
+    if (demo_rows > 0)
+      demo_sampler->sample_pairs(rng, demo_rows, anchors + data_rows * state_dim, positives + data_rows * state_dim);
+
+    const auto logits = model->logits(batch.anchors, batch.positives);
+    auto loss = torch::nn::functional::cross_entropy(logits, labels);
+    if (step == hooks.nan_at_step) loss = loss * std::numeric_limits<double>::quiet_NaN();
+    const double top1 = logits.detach().argmax(1).eq(labels).to(torch::kFloat64).mean().item<double>();
+    const std::vector<std::pair<std::string, double>> values = {{"infonce", loss.item<double>()}, {"top1", top1}};
+    check_finite_losses(values, step, what);
+    clear_gradients(trainable);
+    loss.backward();
+    optimizer.step();
+
+    book.accumulate(values);
+    const bool last = step == config.steps;
+    if (step % config.log_every == 0 || last) {
+      Json line;
+      line["step"] = step;
+      for (const auto& [k, v] : book.finish_interval()) line[k] = v;
+      line["windows_per_second"] = timer.windows_per_second(step);
+      line["lr"] = optimizer.param_groups()[0].options().get_lr();
+      line["elapsed"] = timer.elapsed();
+      log.write(line.dump());
+    }
+    book.step = step;
+    if (step % config.checkpoint_every == 0 || last) {
+      if (!all_finite(*model))
+        throw Error(what + ": parameters became non-finite by step " + std::to_string(step) +
+                    "; training stopped (the last checkpoint written before it is kept)");
+      TrainerState state;
+      state.step = step;
+      state.rng = rng.state();
+      state.extra_json = book.to_json(timer.elapsed());
+      save_checkpoint(paths.checkpoint, *model, optimizer, state);
+    }
+    timer.tick(step, book);
+    if (step == hooks.stop_after_step && !last) {
+      TrainingResult partial;
+      partial.steps = step;
+      partial.wall_seconds = timer.elapsed();
+      partial.final_metrics = book.final_metrics();
+      return partial;
+    }
+  }
+  timer.finish(book);
+
+  TrainingResult result;
+  result.steps = config.steps;
+  result.wall_seconds = timer.elapsed();
+  result.final_metrics = book.final_metrics();
+  result.model_path = paths.model;
+  Json info;
+  info["horizon"] = config.horizon;
+  info["offset"] = positive_offset_name(config.offset);
+  info["steps"] = config.steps;
+  if (finetuning) info["init_model"] = init_model;
+  save_model_file(paths.model, kModelKind, to_json(config.model), info.dump(), *model);
+  write_text_atomically(paths.result, to_json(result));
+  return result;
+}
+
+}  // namespace fist

@@ -1,0 +1,304 @@
+#include "fist/training/skill_trainer.h"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/atomic_file.h"
+#include "fist/common/error.h"
+#include "fist/common/progress.h"
+#include "fist/common/rng.h"
+#include "fist/models/allocator.h"
+#include "fist/models/batches.h"
+#include "fist/models/radam.h"
+#include "fist/models/torch_setup.h"
+#include "fist/training/checkpoint.h"
+#include "fist/training/window_sampler.h"
+
+namespace fist {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+constexpr int64_t kMaxValidationWindows = 8192;
+constexpr uint64_t kValidationNoiseSeed = 0x76616c6964ULL;  // fixed z noise for comparable validation numbers
+constexpr const char* kModelKind = "skill_model";
+
+// Validation windows, evenly spaced over the held-out windows, in batches of at most `batch_size`.
+std::vector<SkillBatch> validation_batches(const WindowSampler& sampler, int64_t batch_size) {
+  const int64_t total = sampler.window_count();
+  const int64_t count = std::min(total, kMaxValidationWindows);
+  std::vector<SkillBatch> batches;
+  const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+  for (int64_t first = 0; first < count; first += batch_size) {
+    const int64_t n = std::min(batch_size, count - first);
+    SkillBatch b{torch::empty({n, sampler.horizon() + 1, sampler.state_dim()}, f32),
+                 torch::empty({n, sampler.horizon(), sampler.action_dim()}, f32)};
+    float* states = b.states.data_ptr<float>();
+    float* actions = b.actions.data_ptr<float>();
+    for (int64_t i = 0; i < n; ++i) {
+      const int64_t index = (first + i) * total / count;
+      sampler.copy_window(sampler.window_start(index), states + i * sampler.state_floats(),
+                          actions + i * sampler.action_floats());
+    }
+    batches.push_back(std::move(b));
+  }
+  return batches;
+}
+
+void set_modes(SkillModel& model, bool frozen_body) {
+  model->train();
+  if (frozen_body) {
+    model->encoder->eval();
+    model->decoder->eval();
+  }
+}
+
+// Mean loss terms over the validation windows, prefixed "val_": eval mode, no gradients, fixed noise.
+std::map<std::string, double> validate(SkillModel& model, const std::vector<SkillBatch>& batches, bool frozen_body) {
+  TorchRngGuard keep_training_stream;
+  torch::manual_seed(kValidationNoiseSeed);
+  torch::NoGradGuard no_grad;
+  model->eval();
+  std::map<std::string, double> sums;
+  int64_t windows = 0;
+  for (const auto& b : batches) {
+    for (const auto& [name, value] : model->loss(b).values()) sums[name] += value * static_cast<double>(b.size());
+    windows += b.size();
+  }
+  set_modes(model, frozen_body);
+  std::map<std::string, double> out;
+  for (const auto& [name, sum] : sums) out["val_" + name] = sum / static_cast<double>(windows);
+  out["val_windows"] = static_cast<double>(windows);
+  return out;
+}
+
+Json info_json(const SkillTrainingConfig& config, int64_t steps, const std::string& init_model) {
+  Json j;
+  j["horizon"] = config.horizon;
+  j["steps"] = steps;
+  j["sampling"] = window_sampling_name(config.sampling);
+  if (!init_model.empty()) {
+    j["init_model"] = init_model;
+    j["finetune"] = config.finetune;
+  }
+  return j;
+}
+
+}  // namespace
+
+SkillModelInfo read_skill_model_info(const std::string& model_path) {
+  auto file = open_model_file(model_path, kModelKind);
+  SkillModelInfo info;
+  info.model = skill_model_config_from_json(file.config_json, model_path + " (model config)");
+  try {
+    const auto j = nlohmann::json::parse(file.info_json);
+    info.horizon = j.value("horizon", int64_t{10});
+    info.steps = j.value("steps", int64_t{0});
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(model_path + ": malformed model info: " + e.what());
+  }
+  return info;
+}
+
+SkillModel load_skill_model(const std::string& model_path) {
+  auto file = open_model_file(model_path, kModelKind);
+  const auto config = skill_model_config_from_json(file.config_json, model_path + " (model config)");
+  TorchRngGuard keep_caller_stream;  // construction draws initial weights: leave the caller's stream alone
+  SkillModel model(config);
+  load_model_weights(file, model_path, *model);
+  model->eval();
+  return model;
+}
+
+TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& config, const std::string& out_dir,
+                            const std::string& init_model) {
+  return train_skills(data, config, out_dir, init_model, TrainingHooks{});
+}
+
+TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& given, const std::string& out_dir,
+                            const std::string& init_model, const TrainingHooks& hooks) {
+  keep_freed_memory_for_reuse();
+  set_torch_threads(given.threads);
+  SkillTrainingConfig config = given;
+  config.validate();
+  if (data.size() == 0) throw Error("train skills: the dataset is empty");
+  data.validate("train skills: data");
+
+  // The model: shapes from the data, or everything from the model being fine-tuned.
+  const bool finetuning = !init_model.empty();
+  if (finetuning) {
+    const auto init = read_skill_model_info(init_model);
+    config.model = init.model;
+    if (init.model.state_dim != data.observation_dim() || init.model.action_dim != data.action_dim())
+      throw Error(init_model + ": model is for states of " + std::to_string(init.model.state_dim) + " and actions of " +
+                  std::to_string(init.model.action_dim) + " dims, the data has " +
+                  std::to_string(data.observation_dim()) + " and " + std::to_string(data.action_dim()));
+    if (init.horizon != config.horizon)
+      throw Error(init_model + ": model was trained on windows of H = " + std::to_string(init.horizon) +
+                  ", fine-tuning asks for H = " + std::to_string(config.horizon));
+  } else {
+    config.model.state_dim = data.observation_dim();
+    config.model.action_dim = data.action_dim();
+  }
+  config.model.validate();
+  const bool frozen_body = finetuning && config.finetune == "inverse";
+  if (frozen_body && !config.model.with_inverse && !config.model.with_state_prior)
+    throw Error(init_model + ": fine-tuning 'inverse' needs a model with an inverse model or state prior");
+
+  // Windows, the validation split, and steps from epochs.
+  const auto episodes = split_episodes(data);
+  const auto split = split_for_validation(episodes, config.validation_fraction, derive_seed(config.seed, 2));
+  const WindowSampler sampler(data, split.train, WindowSamplerOptions{config.horizon, config.sampling});
+  std::unique_ptr<WindowSampler> validation_sampler;
+  if (config.validation_fraction > 0) {
+    try {
+      validation_sampler =
+          std::make_unique<WindowSampler>(data, split.validation, WindowSamplerOptions{config.horizon, config.sampling});
+    } catch (const Error& e) {
+      throw Error(std::string("train skills: the validation split holds no window: ") + e.what());
+    }
+  }
+  if (config.epochs > 0) {
+    const double steps = std::ceil(config.epochs * static_cast<double>(sampler.window_count()) /
+                                   static_cast<double>(config.batch_size));
+    config.steps = std::max<int64_t>(1, static_cast<int64_t>(steps));
+  }
+
+  // config.json: the resolved config plus what identifies the inputs.
+  Json resolved = Json::parse(to_json(config));
+  Json inputs;
+  inputs["data_rows"] = data.size();
+  inputs["data_episodes"] = episodes.size();
+  inputs["data_fingerprint"] = dataset_fingerprint(data);
+  inputs["train_windows"] = sampler.window_count();
+  if (validation_sampler) inputs["validation_windows"] = validation_sampler->window_count();
+  if (finetuning) {
+    inputs["init_model"] = init_model;
+    inputs["init_model_fingerprint"] = file_fingerprint(init_model);
+  }
+  resolved["inputs"] = inputs;
+  const RunPaths paths(out_dir);
+  const RunStart start = prepare_run_directory(paths, resolved.dump(2) + "\n");
+  if (start == RunStart::Cached) {
+    auto result = training_result_from_json(read_text_file(paths.result), paths.result);
+    result.from_cache = true;
+    result.model_path = paths.model;
+    return result;
+  }
+
+  // Model and optimiser, seeded.
+  seed_torch(config.seed);
+  SkillModel model(config.model);
+  if (finetuning) {
+    auto file = open_model_file(init_model, kModelKind);
+    load_model_weights(file, init_model, *model);
+  }
+  std::vector<torch::Tensor> trainable;
+  if (frozen_body) {
+    for (auto& p : model->encoder->parameters()) p.set_requires_grad(false);
+    for (auto& p : model->decoder->parameters()) p.set_requires_grad(false);
+    if (model->inverse)
+      for (auto& p : model->inverse->parameters()) trainable.push_back(p);
+    if (model->state_prior)
+      for (auto& p : model->state_prior->parameters()) trainable.push_back(p);
+  } else {
+    trainable = model->parameters();
+  }
+  std::unique_ptr<torch::optim::Optimizer> optimizer;
+  if (config.optimizer == "radam")
+    optimizer = std::make_unique<RAdam>(trainable, RAdamOptions(config.learning_rate));
+  else
+    optimizer = std::make_unique<torch::optim::Adam>(trainable, torch::optim::AdamOptions(config.learning_rate));
+  set_modes(model, frozen_body);
+
+  Rng rng(derive_seed(config.seed, 1));
+  LoopBookkeeping book;
+  if (start == RunStart::Resume) {
+    TrainerState state = load_checkpoint(paths.checkpoint, *model, *optimizer);
+    rng.set_state(state.rng);
+    set_torch_cpu_rng_state(state.torch_rng);
+    book = LoopBookkeeping::from_json(state.extra_json, state.step, paths.checkpoint);
+    if (book.step > config.steps)
+      throw Error(paths.checkpoint + ": checkpoint is at step " + std::to_string(book.step) + ", beyond the run's " +
+                  std::to_string(config.steps) + " steps");
+  }
+  JsonlLog log(paths.log, start == RunStart::Resume ? book.step : -1);
+  const auto validation = validation_sampler ? validation_batches(*validation_sampler, config.batch_size)
+                                             : std::vector<SkillBatch>{};
+
+  const std::string what = "train skills (" + out_dir + ")";
+  LoopTimer timer(book, config.steps, config.batch_size, finetuning ? "finetune skills" : "train skills", config.progress);
+  auto save = [&](int64_t step) {
+    if (!all_finite(*model))
+      throw Error(what + ": parameters became non-finite by step " + std::to_string(step) +
+                  "; training stopped (the last checkpoint written before it is kept)");
+    TrainerState state;
+    state.step = step;
+    state.rng = rng.state();
+    state.extra_json = book.to_json(timer.elapsed());
+    save_checkpoint(paths.checkpoint, *model, *optimizer, state);
+  };
+
+  for (int64_t step = book.step + 1; step <= config.steps; ++step) {
+    const SkillBatch batch = sample_skill_batch(sampler, rng, config.batch_size);
+    SkillLosses losses = model->loss(batch);
+    if (step == hooks.nan_at_step) {
+      losses.rec = losses.rec * std::numeric_limits<double>::quiet_NaN();
+      losses.total = losses.total + losses.rec;
+    }
+    const auto values = losses.values();
+    check_finite_losses(values, step, what);
+    clear_gradients(trainable);
+    losses.total.backward();
+    optimizer->step();
+
+    book.accumulate(values);
+    const bool last = step == config.steps;
+    if (step % config.log_every == 0 || last) {
+      Json line;
+      line["step"] = step;
+      for (const auto& [k, v] : book.finish_interval()) line[k] = v;
+      line["windows_per_second"] = timer.windows_per_second(step);
+      line["lr"] = optimizer->param_groups()[0].options().get_lr();
+      line["elapsed"] = timer.elapsed();
+      log.write(line.dump());
+    }
+    if (validation_sampler && (step % config.validate_every == 0 || last)) {
+      book.last_validation = validate(model, validation, frozen_body);
+      Json line;
+      line["kind"] = "validation";
+      line["step"] = step;
+      for (const auto& [k, v] : book.last_validation) line[k] = v;
+      line["elapsed"] = timer.elapsed();
+      log.write(line.dump());
+    }
+    book.step = step;
+    if (step % config.checkpoint_every == 0 || last) save(step);
+    timer.tick(step, book);
+    if (step == hooks.stop_after_step && !last) {
+      TrainingResult partial;
+      partial.steps = step;
+      partial.wall_seconds = timer.elapsed();
+      partial.final_metrics = book.final_metrics();
+      return partial;
+    }
+  }
+  timer.finish(book);
+
+  TrainingResult result;
+  result.steps = config.steps;
+  result.wall_seconds = timer.elapsed();
+  result.final_metrics = book.final_metrics();
+  result.model_path = paths.model;
+  save_model_file(paths.model, kModelKind, to_json(config.model), info_json(config, config.steps, init_model).dump(),
+                  *model);
+  write_text_atomically(paths.result, to_json(result));
+  return result;
+}
+
+}  // namespace fist

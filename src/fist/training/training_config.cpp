@@ -1,0 +1,423 @@
+#include "fist/training/training_config.h"
+
+#include <cmath>
+#include <limits>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/error.h"
+
+namespace fist {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+// Reads typed values out of one JSON object, remembering which keys were used so that the rest
+// can be reported as unknown. `prefix` is the dotted path of the object ("model." for nested).
+class Reader {
+ public:
+  Reader(const Json& object, const std::string& source, std::string prefix)
+      : object_(object), source_(source), prefix_(std::move(prefix)) {
+    if (!object_.is_object())
+      fail(prefix_.empty() ? "the top level" : "'" + prefix_.substr(0, prefix_.size() - 1) + "'",
+           "must be a JSON object, got " + type_of(object_));
+  }
+
+  template <typename Int>
+  void integer(const char* key, Int& out) {
+    const Json* v = find(key);
+    if (!v) return;
+    double value = 0;
+    if (v->is_number_integer()) {
+      if (v->is_number_unsigned()) {
+        const auto u = v->get<uint64_t>();
+        if (u > static_cast<uint64_t>(std::numeric_limits<Int>::max())) out_of_range(key, v->dump());
+        out = static_cast<Int>(u);
+        return;
+      }
+      const auto i = v->get<int64_t>();
+      if (i < static_cast<int64_t>(std::numeric_limits<Int>::min()) ||
+          (i > 0 && static_cast<uint64_t>(i) > static_cast<uint64_t>(std::numeric_limits<Int>::max())))
+        out_of_range(key, v->dump());
+      out = static_cast<Int>(i);
+      return;
+    }
+    if (v->is_number_float()) {
+      value = v->get<double>();
+      if (std::floor(value) == value && std::fabs(value) < 9.0e15) {
+        if (value < static_cast<double>(std::numeric_limits<Int>::min()) ||
+            value > static_cast<double>(std::numeric_limits<Int>::max()))
+          out_of_range(key, v->dump());
+        out = static_cast<Int>(value);
+        return;
+      }
+    }
+    fail(quoted(key), "must be an integer, got " + v->dump());
+  }
+
+  void number(const char* key, double& out) {
+    const Json* v = find(key);
+    if (!v) return;
+    if (!v->is_number()) fail(quoted(key), "must be a number, got " + v->dump());
+    out = v->get<double>();
+  }
+
+  void boolean(const char* key, bool& out) {
+    const Json* v = find(key);
+    if (!v) return;
+    if (!v->is_boolean()) fail(quoted(key), "must be true or false, got " + v->dump());
+    out = v->get<bool>();
+  }
+
+  void string(const char* key, std::string& out) {
+    const Json* v = find(key);
+    if (!v) return;
+    if (!v->is_string()) fail(quoted(key), "must be a string, got " + v->dump());
+    out = v->get<std::string>();
+  }
+
+  // Parses an enum-like string with `parse`; its error message is kept and located.
+  template <typename T, typename Parse>
+  void choice(const char* key, T& out, Parse parse) {
+    const Json* v = find(key);
+    if (!v) return;
+    if (!v->is_string()) fail(quoted(key), "must be a string, got " + v->dump());
+    try {
+      out = parse(v->get<std::string>());
+    } catch (const Error& e) {
+      fail(quoted(key), e.what());
+    }
+  }
+
+  // A nested object, or null when absent.
+  const Json* object(const char* key) { return find(key); }
+  void ignore(const char* key) { find(key); }
+
+  // Throws on the first key that no getter asked for.
+  void finish() const {
+    for (auto it = object_.begin(); it != object_.end(); ++it)
+      if (!used_.count(it.key())) {
+        std::string known;
+        for (const auto& k : asked_) known += (known.empty() ? "" : ", ") + k;
+        throw Error(source_ + ": unknown key '" + prefix_ + it.key() + "'" +
+                    (known.empty() ? "" : " (known keys here: " + known + ")"));
+      }
+  }
+
+  [[noreturn]] void fail(const std::string& what, const std::string& message) const {
+    throw Error(source_ + ": " + what + " " + message);
+  }
+  std::string quoted(const char* key) const { return "key '" + prefix_ + key + "'"; }
+
+ private:
+  const Json* find(const char* key) {
+    asked_.push_back(key);
+    const auto it = object_.find(key);
+    if (it == object_.end()) return nullptr;
+    used_.insert(key);
+    return &*it;
+  }
+  [[noreturn]] void out_of_range(const char* key, const std::string& value) const {
+    fail(quoted(key), "is out of range: " + value);
+  }
+  static std::string type_of(const Json& v) { return v.type_name(); }
+
+  const Json& object_;
+  const std::string& source_;
+  std::string prefix_;
+  std::set<std::string> used_;
+  std::vector<std::string> asked_;
+};
+
+Json parse_text(const std::string& text, const std::string& source) {
+  try {
+    return Json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(source + ": not valid JSON: " + e.what());
+  }
+}
+
+Json skill_model_json(const SkillModelConfig& c) {
+  Json j;
+  j["state_dim"] = c.state_dim;
+  j["action_dim"] = c.action_dim;
+  j["latent_dim"] = c.latent_dim;
+  j["encoder_step_width"] = c.encoder_step_width;
+  j["encoder_hidden"] = c.encoder_hidden;
+  j["encoder_embed"] = c.encoder_embed;
+  j["decoder_hidden"] = c.decoder_hidden;
+  j["decoder_blocks"] = c.decoder_blocks;
+  j["inverse_hidden"] = c.inverse_hidden;
+  j["inverse_blocks"] = c.inverse_blocks;
+  j["with_inverse"] = c.with_inverse;
+  j["with_state_prior"] = c.with_state_prior;
+  j["prior_hidden"] = c.prior_hidden;
+  j["prior_blocks"] = c.prior_blocks;
+  j["leaky_slope"] = c.leaky_slope;
+  j["log_sigma_min"] = c.log_sigma_min;
+  j["log_sigma_max"] = c.log_sigma_max;
+  j["lstm_forget_bias"] = c.lstm_forget_bias;
+  j["beta"] = c.beta;
+  j["prior_loss"] = prior_loss_name(c.prior_loss);
+  return j;
+}
+
+void read_skill_model(Reader& r, SkillModelConfig& c) {
+  r.integer("state_dim", c.state_dim);
+  r.integer("action_dim", c.action_dim);
+  r.integer("latent_dim", c.latent_dim);
+  r.integer("encoder_step_width", c.encoder_step_width);
+  r.integer("encoder_hidden", c.encoder_hidden);
+  r.integer("encoder_embed", c.encoder_embed);
+  r.integer("decoder_hidden", c.decoder_hidden);
+  r.integer("decoder_blocks", c.decoder_blocks);
+  r.integer("inverse_hidden", c.inverse_hidden);
+  r.integer("inverse_blocks", c.inverse_blocks);
+  r.boolean("with_inverse", c.with_inverse);
+  r.boolean("with_state_prior", c.with_state_prior);
+  r.integer("prior_hidden", c.prior_hidden);
+  r.integer("prior_blocks", c.prior_blocks);
+  r.number("leaky_slope", c.leaky_slope);
+  r.number("log_sigma_min", c.log_sigma_min);
+  r.number("log_sigma_max", c.log_sigma_max);
+  r.number("lstm_forget_bias", c.lstm_forget_bias);
+  r.number("beta", c.beta);
+  r.choice("prior_loss", c.prior_loss, prior_loss_from_string);
+  r.finish();
+}
+
+Json distance_model_json(const DistanceModelConfig& c) {
+  Json j;
+  j["state_dim"] = c.state_dim;
+  j["hidden_dim"] = c.hidden_dim;
+  j["hidden_layers"] = c.hidden_layers;
+  j["embed_dim"] = c.embed_dim;
+  return j;
+}
+
+void read_distance_model(Reader& r, DistanceModelConfig& c) {
+  r.integer("state_dim", c.state_dim);
+  r.integer("hidden_dim", c.hidden_dim);
+  r.integer("hidden_layers", c.hidden_layers);
+  r.integer("embed_dim", c.embed_dim);
+  r.finish();
+}
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw Error(message);
+}
+
+}  // namespace
+
+SkillTrainingConfig SkillTrainingConfig::maze_preset() {
+  SkillTrainingConfig c;
+  c.model = SkillModelConfig::maze(4, 2);
+  c.batch_size = 1024;
+  c.sampling = WindowSampling::UniformWindow;
+  return c;
+}
+
+SkillTrainingConfig SkillTrainingConfig::kitchen_preset() {
+  SkillTrainingConfig c;
+  c.model = SkillModelConfig::kitchen(60, 9);
+  c.batch_size = 128;
+  c.sampling = WindowSampling::UniformEpisode;
+  return c;
+}
+
+SkillTrainingConfig SkillTrainingConfig::preset(const std::string& name) {
+  if (name == "maze") return maze_preset();
+  if (name == "kitchen") return kitchen_preset();
+  throw Error("preset '" + name + "' is not one of: maze, kitchen");
+}
+
+void SkillTrainingConfig::validate() const {
+  const std::string p = "skill training config: ";
+  require(horizon >= 1, p + "horizon must be >= 1, got " + std::to_string(horizon));
+  require(batch_size >= 2, p + "batch_size must be >= 2 (BatchNorm needs a batch), got " + std::to_string(batch_size));
+  require(epochs > 0 || steps >= 1, p + "steps must be >= 1 (or epochs > 0), got " + std::to_string(steps));
+  require(epochs >= 0 && std::isfinite(epochs), p + "epochs must be >= 0, got " + std::to_string(epochs));
+  require(optimizer == "radam" || optimizer == "adam", p + "optimizer must be radam or adam, got '" + optimizer + "'");
+  require(learning_rate > 0 && std::isfinite(learning_rate),
+          p + "learning_rate must be > 0, got " + std::to_string(learning_rate));
+  require(validation_fraction >= 0 && validation_fraction < 1,
+          p + "validation_fraction must lie in [0, 1), got " + std::to_string(validation_fraction));
+  require(validate_every >= 1 && checkpoint_every >= 1 && log_every >= 1,
+          p + "validate_every, checkpoint_every and log_every must be >= 1");
+  require(threads >= 1, p + "threads must be >= 1, got " + std::to_string(threads));
+  require(finetune == "all" || finetune == "inverse", p + "finetune must be all or inverse, got '" + finetune + "'");
+}
+
+void DistanceTrainingConfig::validate() const {
+  const std::string p = "distance training config: ";
+  require(horizon >= 1, p + "horizon must be >= 1, got " + std::to_string(horizon));
+  require(batch_size >= 2, p + "batch_size must be >= 2 (the other positives are the negatives), got " +
+                               std::to_string(batch_size));
+  require(steps >= 1, p + "steps must be >= 1, got " + std::to_string(steps));
+  require(learning_rate > 0 && std::isfinite(learning_rate),
+          p + "learning_rate must be > 0, got " + std::to_string(learning_rate));
+  require(demo_fraction >= 0 && demo_fraction <= 1,
+          p + "demo_fraction must lie in [0, 1], got " + std::to_string(demo_fraction));
+  require(checkpoint_every >= 1 && log_every >= 1, p + "checkpoint_every and log_every must be >= 1");
+  require(threads >= 1, p + "threads must be >= 1, got " + std::to_string(threads));
+}
+
+std::string to_json(const SkillModelConfig& config) { return skill_model_json(config).dump(2) + "\n"; }
+std::string to_json(const DistanceModelConfig& config) { return distance_model_json(config).dump(2) + "\n"; }
+
+std::string to_json(const SkillTrainingConfig& c) {
+  Json j;
+  j["model"] = skill_model_json(c.model);
+  j["horizon"] = c.horizon;
+  j["sampling"] = window_sampling_name(c.sampling);
+  j["batch_size"] = c.batch_size;
+  j["steps"] = c.steps;
+  j["epochs"] = c.epochs;
+  j["optimizer"] = c.optimizer;
+  j["learning_rate"] = c.learning_rate;
+  j["seed"] = c.seed;
+  j["validation_fraction"] = c.validation_fraction;
+  j["validate_every"] = c.validate_every;
+  j["checkpoint_every"] = c.checkpoint_every;
+  j["log_every"] = c.log_every;
+  j["threads"] = c.threads;
+  j["finetune"] = c.finetune;
+  j["progress"] = c.progress;
+  return j.dump(2) + "\n";
+}
+
+std::string to_json(const DistanceTrainingConfig& c) {
+  Json j;
+  j["model"] = distance_model_json(c.model);
+  j["horizon"] = c.horizon;
+  j["offset"] = positive_offset_name(c.offset);
+  j["batch_size"] = c.batch_size;
+  j["steps"] = c.steps;
+  j["learning_rate"] = c.learning_rate;
+  j["seed"] = c.seed;
+  j["demo_fraction"] = c.demo_fraction;
+  j["checkpoint_every"] = c.checkpoint_every;
+  j["log_every"] = c.log_every;
+  j["threads"] = c.threads;
+  j["progress"] = c.progress;
+  return j.dump(2) + "\n";
+}
+
+std::string to_json(const TrainingResult& r) {
+  Json j;
+  j["steps"] = r.steps;
+  j["wall_seconds"] = r.wall_seconds;
+  Json metrics = Json::object();
+  for (const auto& [k, v] : r.final_metrics) metrics[k] = std::isfinite(v) ? Json(v) : Json(nullptr);
+  j["final_metrics"] = metrics;
+  j["model_path"] = r.model_path;
+  return j.dump(2) + "\n";
+}
+
+SkillTrainingConfig skill_training_config_from_json(const std::string& text, const std::string& source) {
+  return skill_training_config_from_json(text, source, SkillTrainingConfig{});
+}
+
+SkillTrainingConfig skill_training_config_from_json(const std::string& text, const std::string& source,
+                                                    const SkillTrainingConfig& base) {
+  const Json j = parse_text(text, source);
+  SkillTrainingConfig c = base;
+  Reader r(j, source, "");
+  if (const Json* m = r.object("model")) {
+    Reader mr(*m, source, "model.");
+    read_skill_model(mr, c.model);
+  }
+  r.integer("horizon", c.horizon);
+  r.choice("sampling", c.sampling, window_sampling_from_string);
+  r.integer("batch_size", c.batch_size);
+  r.integer("steps", c.steps);
+  r.number("epochs", c.epochs);
+  r.string("optimizer", c.optimizer);
+  r.number("learning_rate", c.learning_rate);
+  r.integer("seed", c.seed);
+  r.number("validation_fraction", c.validation_fraction);
+  r.integer("validate_every", c.validate_every);
+  r.integer("checkpoint_every", c.checkpoint_every);
+  r.integer("log_every", c.log_every);
+  r.integer("threads", c.threads);
+  r.string("finetune", c.finetune);
+  r.boolean("progress", c.progress);
+  r.ignore("inputs");
+  r.finish();
+  try {
+    c.validate();
+  } catch (const Error& e) {
+    throw Error(source + ": " + e.what());
+  }
+  return c;
+}
+
+DistanceTrainingConfig distance_training_config_from_json(const std::string& text, const std::string& source) {
+  return distance_training_config_from_json(text, source, DistanceTrainingConfig{});
+}
+
+DistanceTrainingConfig distance_training_config_from_json(const std::string& text, const std::string& source,
+                                                          const DistanceTrainingConfig& base) {
+  const Json j = parse_text(text, source);
+  DistanceTrainingConfig c = base;
+  Reader r(j, source, "");
+  if (const Json* m = r.object("model")) {
+    Reader mr(*m, source, "model.");
+    read_distance_model(mr, c.model);
+  }
+  r.integer("horizon", c.horizon);
+  r.choice("offset", c.offset, positive_offset_from_string);
+  r.integer("batch_size", c.batch_size);
+  r.integer("steps", c.steps);
+  r.number("learning_rate", c.learning_rate);
+  r.integer("seed", c.seed);
+  r.number("demo_fraction", c.demo_fraction);
+  r.integer("checkpoint_every", c.checkpoint_every);
+  r.integer("log_every", c.log_every);
+  r.integer("threads", c.threads);
+  r.boolean("progress", c.progress);
+  r.ignore("inputs");
+  r.finish();
+  try {
+    c.validate();
+  } catch (const Error& e) {
+    throw Error(source + ": " + e.what());
+  }
+  return c;
+}
+
+SkillModelConfig skill_model_config_from_json(const std::string& text, const std::string& source) {
+  const Json j = parse_text(text, source);
+  SkillModelConfig c;
+  Reader r(j, source, "");
+  read_skill_model(r, c);
+  return c;
+}
+
+DistanceModelConfig distance_model_config_from_json(const std::string& text, const std::string& source) {
+  const Json j = parse_text(text, source);
+  DistanceModelConfig c;
+  Reader r(j, source, "");
+  read_distance_model(r, c);
+  return c;
+}
+
+TrainingResult training_result_from_json(const std::string& text, const std::string& source) {
+  const Json j = parse_text(text, source);
+  TrainingResult result;
+  Reader r(j, source, "");
+  r.integer("steps", result.steps);
+  r.number("wall_seconds", result.wall_seconds);
+  r.string("model_path", result.model_path);
+  if (const Json* m = r.object("final_metrics")) {
+    if (!m->is_object()) r.fail("key 'final_metrics'", "must be an object");
+    for (auto it = m->begin(); it != m->end(); ++it)
+      result.final_metrics[it.key()] =
+          it->is_number() ? it->get<double>() : std::numeric_limits<double>::quiet_NaN();
+  }
+  r.finish();
+  return result;
+}
+
+}  // namespace fist
