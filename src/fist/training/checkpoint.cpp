@@ -450,6 +450,13 @@ std::string LoopTimer::extra(int64_t step, const LoopBookkeeping& book) const {
   return s;
 }
 
+TrainingResult cached_training_result(const RunPaths& paths) {
+  auto result = training_result_from_json(read_text_file(paths.result), paths.result);
+  result.from_cache = true;
+  result.model_path = paths.model;
+  return result;
+}
+
 void LoopTimer::tick(int64_t step, const LoopBookkeeping& book) {
   const auto now = Clock::now();
   if (step < total_steps_ && std::chrono::duration<double>(now - last_progress_).count() < 0.25) return;

@@ -16,6 +16,7 @@
 #include "fist/common/progress.h"
 #include "fist/common/rng.h"
 #include "fist/data/dataset.h"
+#include "fist/training/training_config.h"
 
 namespace fist {
 
@@ -88,6 +89,8 @@ enum class RunStart { Fresh, Resume, Cached };
 //     Cached when model.pt and result.json exist, Resume when checkpoint.pt exists, Fresh otherwise;
 //   config.json different: fist::Error naming the directory and the first differing keys.
 RunStart prepare_run_directory(const RunPaths& paths, const std::string& config_json);
+// The result of the finished run in `paths`, marked as coming from the cache.
+TrainingResult cached_training_result(const RunPaths& paths);
 
 // log.jsonl: one JSON object a line, flushed as written. On open, lines of an earlier session
 // with "step" > keep_through_step are dropped (resume from step k keeps the log up to k; a fresh

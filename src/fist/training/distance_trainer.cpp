@@ -105,12 +105,7 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
   resolved["inputs"] = inputs;
   const RunPaths paths(out_dir);
   const RunStart start = prepare_run_directory(paths, resolved.dump(2) + "\n");
-  if (start == RunStart::Cached) {
-    auto result = training_result_from_json(read_text_file(paths.result), paths.result);
-    result.from_cache = true;
-    result.model_path = paths.model;
-    return result;
-  }
+  if (start == RunStart::Cached) return cached_training_result(paths);
 
   seed_torch(config.seed);
   DistanceModel model(config.model);
