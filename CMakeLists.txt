@@ -26,7 +26,8 @@ list(FILTER FIST_SOURCES EXCLUDE REGEX "src/fist/cli/main\\.cpp$")
 add_library(fist_lib STATIC ${FIST_SOURCES})
 set_target_properties(fist_lib PROPERTIES OUTPUT_NAME fist)
 target_include_directories(fist_lib PUBLIC src)
-target_compile_options(fist_lib PRIVATE -Wall -Wextra)
+# -Wno-psabi: the AVX kernels pass 32-byte vectors between inline helpers; no ABI boundary is crossed.
+target_compile_options(fist_lib PRIVATE -Wall -Wextra -Wno-psabi)
 target_link_libraries(fist_lib
   PUBLIC ${TORCH_LIBRARIES} mujoco::mujoco hdf5::hdf5 PkgConfig::CAIRO nlohmann_json::nlohmann_json)
 
