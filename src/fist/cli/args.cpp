@@ -134,6 +134,18 @@ double Args::number(const std::string& name) const {
   return x;
 }
 
+std::array<double, 2> Args::point(const std::string& name) const {
+  const std::string v = str(name);
+  const auto comma = v.find(',');
+  char* end1 = nullptr;
+  char* end2 = nullptr;
+  const double x = std::strtod(v.c_str(), &end1);
+  const double y = comma == std::string::npos ? 0.0 : std::strtod(v.c_str() + comma + 1, &end2);
+  if (comma == std::string::npos || end1 != v.c_str() + comma || end2 == v.c_str() + comma + 1 || *end2 != '\0')
+    throw Error("option '--" + name + "' expects X,Y (two numbers), got '" + v + "'");
+  return {x, y};
+}
+
 bool Args::is_set(const std::string& name) const { return str(name) == "1"; }
 bool Args::given(const std::string& name) const { return given_.count(name) > 0; }
 

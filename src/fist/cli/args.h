@@ -1,6 +1,7 @@
 #pragma once
 // A small command-line parser for `fist <command> [<subcommand>] --flag value ...`: typed getters,
 // defaults shown in --help, and clear errors for unknown flags or malformed values.
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -27,6 +28,8 @@ class Args {
   int64_t integer(const std::string& name) const;
   uint64_t seed(const std::string& name) const { return static_cast<uint64_t>(integer(name)); }
   double number(const std::string& name) const;
+  // "X,Y": two numbers separated by a comma.
+  std::array<double, 2> point(const std::string& name) const;
   bool is_set(const std::string& name) const;  // boolean flags
   bool given(const std::string& name) const;   // the user passed it explicitly
   std::string help() const;

@@ -38,6 +38,7 @@ int run(int argc, char** argv) {
       {"dataset", "inspect D4RL / Minari dataset files", dataset_command},
       {"train", "train the skill model or the contrastive distance", train_command},
       {"finetune", "fine-tune a pretrained skill model on demonstrations", finetune_command},
+      {"evaluate", "evaluate a trained agent with the paper's protocol", evaluate_command},
       {"reproduce", "reproduce the paper's experiments end to end", reproduce_command},
       {"version", "print the version", version_command},
   };

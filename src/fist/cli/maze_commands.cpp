@@ -1,6 +1,5 @@
 // `fist maze ...`: layouts, offline data, demonstrations and pictures for PointMaze.
 #include <cstdio>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -20,15 +19,6 @@ Precision parse_precision(const std::string& s) {
   if (s == "float32") return Precision::Float32;
   if (s == "float64") return Precision::Float64;
   throw Error("--precision must be float32 or float64, got '" + s + "'");
-}
-
-std::array<double, 2> parse_point(const std::string& s, const std::string& flag) {
-  double x, y;
-  char comma;
-  std::istringstream in(s);
-  if (!(in >> x >> comma >> y) || comma != ',' || !in.eof())
-    throw Error("--" + flag + " expects X,Y (two numbers), got '" + s + "'");
-  return {x, y};
 }
 
 int layout_command(const Argv& argv) {
@@ -134,7 +124,7 @@ int demos_command(const Argv& argv) {
   const auto layout = MazeLayout::resolve(args.str("layout"));
   MazeCell target = maze_region(args.str("region")).target;
   if (args.given("target")) {
-    const auto p = parse_point(args.str("target"), "target");
+    const auto p = args.point("target");
     target = MazeLayout::cell_of(p[0], p[1]);
   }
   MazeDemoConfig c;
@@ -197,7 +187,7 @@ int plot_command(const Argv& argv) {
       if (blocked.is_wall(c.row, c.col)) o.shaded_cells.push_back(c);
     o.shaded_label = "walled off in " + blocked.name();
   }
-  if (!args.str("target").empty()) o.targets.push_back(parse_point(args.str("target"), "target"));
+  if (!args.str("target").empty()) o.targets.push_back(args.point("target"));
   render_maze_png(layout, layers, o, args.str("out"));
   std::printf("wrote %s\n", args.str("out").c_str());
   return 0;

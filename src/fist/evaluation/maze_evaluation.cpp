@@ -17,6 +17,7 @@
 namespace fist {
 
 std::vector<std::array<double, 4>> maze_start_states(const MazeLayout& layout, const MazeEvaluationConfig& config) {
+  if (!config.given_starts.empty()) return config.given_starts;
   PointMaze env(layout);
   const MazeCell target_cell = MazeLayout::cell_of(config.target[0], config.target[1]);
   std::vector<std::array<double, 4>> starts;
@@ -26,6 +27,16 @@ std::vector<std::array<double, 4>> maze_start_states(const MazeLayout& layout, c
     if (MazeLayout::cell_of(p[0], p[1]) == target_cell) continue;
     const auto v = env.velocity();
     starts.push_back({p[0], p[1], v[0], v[1]});
+  }
+  return starts;
+}
+
+std::vector<std::array<double, 4>> demo_start_states(const Dataset& demos) {
+  if (demos.observation_dim() < 4) throw Error("demo start states need 4-dimensional PointMaze observations");
+  std::vector<std::array<double, 4>> starts;
+  for (const auto& e : split_episodes(demos)) {
+    const double* o = demos.observations.row(e.begin);
+    starts.push_back({o[0], o[1], o[2], o[3]});
   }
   return starts;
 }
@@ -70,7 +81,8 @@ MazeEvaluation evaluate_maze(const MazeLayout& layout, BatchPolicy& policy, cons
   MazeEvaluation result;
   result.config = config;
   result.start_states = maze_start_states(layout, config);
-  const int total = config.starts * config.runs;
+  result.config.starts = static_cast<int>(result.start_states.size());
+  const int total = result.config.starts * config.runs;
   result.episodes.resize(static_cast<size_t>(total));
 
   // Each slot runs one episode at a time and takes the next one from the queue when it ends.
@@ -160,6 +172,25 @@ void write_evaluation(const MazeEvaluation& ev, const std::string& json_path, co
   };
   if (!json_path.empty()) write_text_atomically(json_path, j.dump(2) + "\n");
   if (!csv_path.empty()) write_text_atomically(csv_path, csv.str());
+}
+
+void render_rollouts_png(const MazeLayout& layout, const MazeLayout* data_layout, const Dataset& demos,
+                         const MazeEvaluation& evaluation, const std::string& title, const std::string& path) {
+  std::vector<Path2D> rollouts;
+  for (const auto& e : evaluation.episodes)
+    if (e.run == 0) rollouts.push_back(e.path);
+  MazePlotOptions plot;
+  plot.title = title;
+  plot.targets.push_back(evaluation.config.target);
+  if (data_layout) {
+    for (const auto& c : layout.free_cells())
+      if (data_layout->is_wall(c.row, c.col)) plot.shaded_cells.push_back(c);
+    plot.shaded_label = "walled off in the offline data (" + data_layout->name() + ")";
+  }
+  render_maze_png(layout,
+                  {{"demonstrations", episode_paths(demos, split_episodes(demos), 100), {0.85, 0.2, 0.15, 0.9}, 2.4, true},
+                   {"rollouts (run 0)", rollouts, {0.1, 0.55, 0.3, 0.85}, 1.8, true}},
+                  plot, path);
 }
 
 }  // namespace fist

@@ -24,6 +24,9 @@ struct MazeEvaluationConfig {
   uint64_t seed = 0;     // start states and the policy's per-episode seeds derive from it
   std::array<double, 2> target{0.0, 0.0};
   bool record_paths = true;
+  // When not empty: these start states (x, y, vx, vy) instead of drawn ones (`starts` is ignored),
+  // e.g. the demos' first states.
+  std::vector<std::array<double, 4>> given_starts;
 };
 
 struct EpisodeOutcome {
@@ -48,8 +51,12 @@ struct MazeEvaluation {
   double wall_seconds = 0;
 };
 
-// The fixed start states: uniform free cells (not the target's cell) with D4RL's reset noise.
+// The fixed start states: uniform free cells (not the target's cell) with D4RL's reset noise, or
+// the given ones.
 std::vector<std::array<double, 4>> maze_start_states(const MazeLayout& layout, const MazeEvaluationConfig& config);
+
+// The first state of every episode of `demos`, as start states.
+std::vector<std::array<double, 4>> demo_start_states(const Dataset& demos);
 
 MazeEvaluation evaluate_maze(const MazeLayout& layout, BatchPolicy& policy, const MazeEvaluationConfig& config,
                              Progress* progress = nullptr);
@@ -59,5 +66,10 @@ EvaluationSummary summarize(const std::vector<EpisodeOutcome>& episodes, int run
 // Writes the config, summary and per-episode results as JSON, and one CSV row per episode; an
 // empty path skips that file.
 void write_evaluation(const MazeEvaluation& evaluation, const std::string& json_path, const std::string& csv_path);
+
+// A picture of `layout` with the demos and the first run's rollout from every start; cells free in
+// `layout` but walls in `data_layout` (when given) are hatched.
+void render_rollouts_png(const MazeLayout& layout, const MazeLayout* data_layout, const Dataset& demos,
+                         const MazeEvaluation& evaluation, const std::string& title, const std::string& path);
 
 }  // namespace fist

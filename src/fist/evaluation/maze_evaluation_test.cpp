@@ -61,3 +61,28 @@ TEST(MazeEvaluation, SummaryStatisticsAcrossRuns) {
 }
 
 }  // namespace fist
+
+#include "fist/envs/maze_data.h"
+
+namespace fist {
+
+TEST(MazeEvaluation, CanStartFromTheDemosFirstStates) {
+  const auto large = MazeLayout::builtin("large");
+  MazeDemoConfig dc;
+  dc.count = 3;
+  const Dataset demos = generate_maze_demos(large, {3, 10}, dc);
+  const auto starts = demo_start_states(demos);
+  ASSERT_EQ(starts.size(), 3u);
+  EXPECT_EQ(starts[0][0], demos.observations.at(0, 0));
+  MazeEvaluationConfig c;
+  c.runs = 2;
+  c.target = {3.0, 10.0};
+  c.given_starts = starts;
+  OraclePolicy oracle(large, c.target, 6);
+  const auto r = evaluate_maze(large, oracle, c);
+  EXPECT_EQ(r.start_states, starts);
+  EXPECT_EQ(r.episodes.size(), 6u);
+  EXPECT_EQ(r.config.starts, 3);
+}
+
+}  // namespace fist

@@ -66,9 +66,13 @@ bool cached_stage(const std::string& stamp, const std::string& output, const nlo
 
 // A stage's directory is named by a hash of its settings (and of what it starts from), so changed
 // settings train anew beside the old run and a rerun with the same settings finds its cache.
-std::string keyed_dir(const std::string& base, const std::string& settings, const std::string& parent = "") {
+// Settings that do not change the result (threads, progress lines) are left out of the hash.
+std::string keyed_dir(const std::string& base, const std::string& settings_json, const std::string& parent = "") {
+  nlohmann::json settings = nlohmann::json::parse(settings_json);
+  settings.erase("threads");
+  settings.erase("progress");
   uint64_t h = 1469598103934665603ull;  // FNV-1a
-  for (const char c : settings + "|" + parent) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  for (const char c : settings.dump() + "|" + parent) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
   return base + "-" + std::string(hex).substr(0, 8);
@@ -187,21 +191,18 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
     OraclePolicy oracle(large, ec.target, ec.starts * ec.runs);
     oracle_eval = evaluate_maze(large, oracle, ec);
     write_evaluation(oracle_eval, dir + "/eval_oracle.json", dir + "/eval_oracle.csv");
-    // Picture: the demos and FIST's first run from every start.
-    std::vector<Path2D> rollouts;
-    for (const auto& e : fist_eval.episodes)
-      if (e.run == 0) rollouts.push_back(e.path);
-    MazePlotOptions plot;
-    plot.title = "FIST on PointMaze " + o.region + ": demos and rollouts (success " +
-                 std::to_string(fist_eval.summary.success_rate).substr(0, 4) + ")";
-    plot.targets.push_back(ec.target);
-    for (const auto& c : large.free_cells())
-      if (blocked.is_wall(c.row, c.col)) plot.shaded_cells.push_back(c);
-    plot.shaded_label = "walled off in the offline data (" + blocked.name() + ")";
-    render_maze_png(large,
-                    {{"demonstrations", episode_paths(demos, demo_episodes, 100), {0.85, 0.2, 0.15, 0.9}, 2.4, true},
-                     {"FIST rollouts (run 0)", rollouts, {0.1, 0.55, 0.3, 0.85}, 1.8, true}},
-                    plot, dir + "/rollouts.png");
+    char title[160];
+    std::snprintf(title, sizeof title, "FIST on PointMaze %s: demos and rollouts (success %.2f)", o.region.c_str(),
+                  fist_eval.summary.success_rate);
+    render_rollouts_png(large, &blocked, demos, fist_eval, title, dir + "/rollouts.png");
+    // The same from the demos' own start states: the paper does not say where its fixed starts are.
+    MazeEvaluationConfig dc = ec;
+    dc.given_starts = demo_start_states(demos);
+    const auto fist_demo = evaluate_maze(large, policy, dc);
+    write_evaluation(fist_demo, dir + "/eval_fist_demo_starts.json", dir + "/eval_fist_demo_starts.csv");
+    const auto oracle_demo = evaluate_maze(large, oracle, dc);
+    result.fist_demo_starts = fist_demo.summary;
+    result.oracle_demo_starts = oracle_demo.summary;
     return false;
   });
   result.fist = fist_eval.summary;
@@ -217,6 +218,8 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
   const nlohmann::json j = {{"region", o.region},         {"budget", o.budget.name},
                             {"seed", o.seed},             {"finetune", o.finetune},
                             {"fist", summary_json(result.fist)}, {"oracle", summary_json(result.oracle)},
+                            {"fist_demo_starts", summary_json(result.fist_demo_starts)},
+                            {"oracle_demo_starts", summary_json(result.oracle_demo_starts)},
                             {"pretraining", pre.final_metrics}, {"finetuning", ft.final_metrics},
                             {"stages", stages},           {"wall_seconds", result.wall_seconds}};
   write_text_atomically(dir + "/result.json", j.dump(2) + "\n");
@@ -224,24 +227,32 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
 }
 
 std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>& results, const PointMazeBudget& budget) {
-  std::string md = "| region | FIST length (ours) | FIST length (paper) | FIST success (ours) | FIST success (paper) | "
-                   "waypoint oracle length | wall time |\n|---|---|---|---|---|---|---|\n";
+  std::string md = "| region | starts | FIST length (ours) | FIST length (paper) | FIST success (ours) | FIST success (paper) | "
+                   "waypoint oracle length | wall time |\n|---|---|---|---|---|---|---|---|\n";
   char line[512];
   for (const auto& r : results) {
     const PaperRow p = paper_row(r.region);
-    std::snprintf(line, sizeof line,
-                  "| %s | %.2f +- %.2f | %.2f +- %.2f | %.2f +- %.2f | %.2f +- %.2f | %.2f | %.0f s |\n",
-                  r.region.c_str(), r.fist.mean_length, r.fist.length_stderr, p.fist_length, p.fist_length_se,
-                  r.fist.success_rate, r.fist.success_std, p.fist_success, p.fist_success_std, r.oracle.mean_length,
-                  r.wall_seconds);
-    md += line;
+    const struct {
+      const char* starts;
+      const EvaluationSummary& fist;
+      const EvaluationSummary& oracle;
+    } rows[] = {{"random", r.fist, r.oracle}, {"demos' starts", r.fist_demo_starts, r.oracle_demo_starts}};
+    for (const auto& row : rows) {
+      std::snprintf(line, sizeof line,
+                    "| %s | %s | %.2f +- %.2f | %.2f +- %.2f | %.2f +- %.2f | %.2f +- %.2f | %.2f | %.0f s |\n",
+                    r.region.c_str(), row.starts, row.fist.mean_length, row.fist.length_stderr, p.fist_length,
+                    p.fist_length_se, row.fist.success_rate, row.fist.success_std, p.fist_success, p.fist_success_std,
+                    row.oracle.mean_length, r.wall_seconds);
+      md += line;
+    }
   }
   md += "\nBudget `" + budget.name + "`: " + std::to_string(budget.transitions) + " offline transitions, " +
         std::to_string(budget.skill_steps) + " skill pretraining steps (batch 1024), " +
         std::to_string(budget.distance_steps) + " distance steps, fine-tuning " +
         std::to_string(static_cast<int>(budget.finetune_epochs)) + " epochs over the demos' windows (batch 128); " +
         std::to_string(budget.eval_starts) + " start states x " + std::to_string(budget.eval_runs) +
-        " runs, cap 2000 steps. Length: mean over runs +- standard error; success: mean +- standard deviation "
+        " runs, cap 2000 steps; 'random' starts are drawn from the seed (uniform free cells), 'demos' starts' "
+        "are the 10 demonstrations' first states (the paper does not say which it used). Length: mean over runs +- standard error; success: mean +- standard deviation "
         "across runs. The waypoint oracle is the data's controller without action noise, for scale.\n";
   return md;
 }

@@ -40,7 +40,8 @@ struct StageTiming {
 
 struct PointMazeRegionResult {
   std::string region;
-  EvaluationSummary fist, oracle;
+  EvaluationSummary fist, oracle;                          // fixed random starts (the protocol)
+  EvaluationSummary fist_demo_starts, oracle_demo_starts;  // starting from the demos' first states
   std::vector<StageTiming> stages;
   double wall_seconds = 0;
   std::string directory;
