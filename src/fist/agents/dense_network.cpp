@@ -23,7 +23,7 @@ inline float activate(float v, Activation act, float slope) {
   return v;
 }
 
-// y[r, :] = act(b + sum_i x[r, i] * Wt[i, :]), 32 outputs at a time accumulated in four vector
+// y[r, :] = act(b + sum_i x[r, i] * Wt[i, :]), a tile of outputs at a time accumulated in vector
 // registers. Compiled for AVX2+FMA and for the baseline, picked at run time, so one binary is fast
 // on current CPUs and still runs on old ones.
 __attribute__((target_clones("arch=x86-64-v3", "default")))
@@ -33,20 +33,27 @@ void dense_rows(const float* x, int64_t rows, int64_t in, int64_t out, const flo
     const float* xr = x + r * in;
     float* yr = y + r * out;
     int64_t o0 = 0;
-    for (; o0 + 32 <= out; o0 += 32) {
-      Vec8 a0 = load8(b + o0), a1 = load8(b + o0 + 8), a2 = load8(b + o0 + 16), a3 = load8(b + o0 + 24);
+    // 64 outputs at a time: eight independent accumulators hide the FMA latency.
+    for (; o0 + 64 <= out; o0 += 64) {
+      Vec8 a[8];
+      for (int j = 0; j < 8; ++j) a[j] = load8(b + o0 + 8 * j);
       const float* w = wt + o0;
       for (int64_t i = 0; i < in; ++i, w += out) {
         const Vec8 xi = Vec8{} + xr[i];
-        a0 += xi * load8(w);
-        a1 += xi * load8(w + 8);
-        a2 += xi * load8(w + 16);
-        a3 += xi * load8(w + 24);
+        for (int j = 0; j < 8; ++j) a[j] += xi * load8(w + 8 * j);
       }
-      store8(yr + o0, a0);
-      store8(yr + o0 + 8, a1);
-      store8(yr + o0 + 16, a2);
-      store8(yr + o0 + 24, a3);
+      for (int j = 0; j < 8; ++j) store8(yr + o0 + 8 * j, a[j]);
+      for (int64_t j = o0; j < o0 + 64; ++j) yr[j] = activate(yr[j], act, slope);
+    }
+    for (; o0 + 32 <= out; o0 += 32) {
+      Vec8 a[4];
+      for (int j = 0; j < 4; ++j) a[j] = load8(b + o0 + 8 * j);
+      const float* w = wt + o0;
+      for (int64_t i = 0; i < in; ++i, w += out) {
+        const Vec8 xi = Vec8{} + xr[i];
+        for (int j = 0; j < 4; ++j) a[j] += xi * load8(w + 8 * j);
+      }
+      for (int j = 0; j < 4; ++j) store8(yr + o0 + 8 * j, a[j]);
       for (int64_t j = o0; j < o0 + 32; ++j) yr[j] = activate(yr[j], act, slope);
     }
     for (int64_t o = o0; o < out; ++o) {  // the remainder (narrow output layers)
