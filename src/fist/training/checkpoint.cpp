@@ -457,6 +457,14 @@ TrainingResult cached_training_result(const RunPaths& paths) {
   return result;
 }
 
+TrainingResult training_result_at(int64_t steps, const LoopTimer& timer, const LoopBookkeeping& book) {
+  TrainingResult r;
+  r.steps = steps;
+  r.wall_seconds = timer.elapsed();
+  r.final_metrics = book.final_metrics();
+  return r;
+}
+
 void LoopTimer::tick(int64_t step, const LoopBookkeeping& book) {
   const auto now = Clock::now();
   if (step < total_steps_ && std::chrono::duration<double>(now - last_progress_).count() < 0.25) return;

@@ -91,6 +91,10 @@ enum class RunStart { Fresh, Resume, Cached };
 RunStart prepare_run_directory(const RunPaths& paths, const std::string& config_json);
 // The result of the finished run in `paths`, marked as coming from the cache.
 TrainingResult cached_training_result(const RunPaths& paths);
+// The result of a run at `steps`: its wall time and last metrics (model_path left to the caller).
+struct LoopBookkeeping;
+class LoopTimer;
+TrainingResult training_result_at(int64_t steps, const LoopTimer& timer, const LoopBookkeeping& book);
 
 // log.jsonl: one JSON object a line, flushed as written. On open, lines of an earlier session
 // with "step" > keep_through_step are dropped (resume from step k keeps the log up to k; a fresh

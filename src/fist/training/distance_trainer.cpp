@@ -180,19 +180,12 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
     }
     timer.tick(step, book);
     if (step == hooks.stop_after_step && !last) {
-      TrainingResult partial;
-      partial.steps = step;
-      partial.wall_seconds = timer.elapsed();
-      partial.final_metrics = book.final_metrics();
-      return partial;
+      return training_result_at(step, timer, book);
     }
   }
   timer.finish(book);
 
-  TrainingResult result;
-  result.steps = config.steps;
-  result.wall_seconds = timer.elapsed();
-  result.final_metrics = book.final_metrics();
+  TrainingResult result = training_result_at(config.steps, timer, book);
   result.model_path = paths.model;
   Json info;
   info["horizon"] = config.horizon;

@@ -276,19 +276,12 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
     if (step % config.checkpoint_every == 0 || last) save(step);
     timer.tick(step, book);
     if (step == hooks.stop_after_step && !last) {
-      TrainingResult partial;
-      partial.steps = step;
-      partial.wall_seconds = timer.elapsed();
-      partial.final_metrics = book.final_metrics();
-      return partial;
+      return training_result_at(step, timer, book);
     }
   }
   timer.finish(book);
 
-  TrainingResult result;
-  result.steps = config.steps;
-  result.wall_seconds = timer.elapsed();
-  result.final_metrics = book.final_metrics();
+  TrainingResult result = training_result_at(config.steps, timer, book);
   result.model_path = paths.model;
   save_model_file(paths.model, kModelKind, to_json(config.model), info_json(config, config.steps, init_model).dump(),
                   *model);
