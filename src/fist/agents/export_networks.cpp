@@ -60,10 +60,12 @@ DenseNetwork export_distance_encoder(DistanceModelImpl& distance) {
 
 FistNetworks export_fist_networks(SkillModelImpl& model, DistanceModelImpl* distance) {
   const auto& c = model.config();
-  if (!model.inverse) throw Error("export: the skill model has no inverse skill model to drive the FIST policy");
+  if (!model.inverse && !model.state_prior)
+    throw Error("export: the skill model has neither an inverse skill model nor a state prior to select skills");
   FistNetworks n;
   n.decoder = export_block_mlp(*model.decoder->mlp);
-  n.inverse = export_block_mlp(*model.inverse->mlp);
+  if (model.inverse) n.inverse = export_block_mlp(*model.inverse->mlp);
+  if (model.state_prior) n.state_prior = export_block_mlp(*model.state_prior->mlp);
   if (distance) n.distance_encoder = export_distance_encoder(*distance);
   n.state_dim = c.state_dim;
   n.action_dim = c.action_dim;
@@ -72,5 +74,7 @@ FistNetworks export_fist_networks(SkillModelImpl& model, DistanceModelImpl* dist
   n.log_sigma_max = static_cast<float>(c.log_sigma_max);
   return n;
 }
+
+DenseNetwork export_action_policy(ActionPolicyImpl& policy) { return export_block_mlp(*policy.mlp); }
 
 }  // namespace fist

@@ -3,6 +3,7 @@
 // dense_network.h): BatchNorm in inference mode is folded into the linear layer before it.
 #include "fist/agents/dense_network.h"
 #include "fist/agents/fist_policy.h"
+#include "fist/models/action_policy.h"
 #include "fist/models/block_mlp.h"
 #include "fist/models/distance_model.h"
 #include "fist/models/skill_model.h"
@@ -13,5 +14,7 @@ DenseNetwork export_block_mlp(BlockMlpImpl& mlp);
 DenseNetwork export_distance_encoder(DistanceModelImpl& distance);
 // `distance` may be null: the policy can then only use the Euclidean look-up.
 FistNetworks export_fist_networks(SkillModelImpl& model, DistanceModelImpl* distance);
+// BC / Goal-BC: input s (or cat(s, goal)) -> (mu, log sigma) of the action.
+DenseNetwork export_action_policy(ActionPolicyImpl& policy);
 
 }  // namespace fist

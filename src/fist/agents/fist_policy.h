@@ -4,33 +4,46 @@
 // ahead in that demo (clamped to its last state), draw a skill z ~ q_psi(z | s_t, target) (or take
 // its mean), and decode the action pi_theta(a | s_t, z). z is re-selected every k steps.
 //
+// The same skill executor also runs the SPiRL baseline and its look-up ablations (paper Table 6):
+// z ~ p(z | s_t), p(z | nearest demo state) or p(z | the state H after it), with SPiRL's prior.
+//
 // Plain arrays in and out, and all memory is allocated at construction: act() allocates nothing,
 // so it can sit inside a robot's control loop. Up to `max_batch` environments are served at once
 // (one slot each), with the networks batched across them.
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "fist/agents/batch_policy.h"
+#include "fist/agents/demo_lookup.h"
 #include "fist/agents/dense_network.h"
 #include "fist/common/rng.h"
 #include "fist/data/dataset.h"
 
 namespace fist {
 
-// The trained networks of a FIST agent, exported for inference.
+// The trained networks of a skill agent, exported for inference.
 struct FistNetworks {
   DenseNetwork decoder;           // cat(s, z) -> a
-  DenseNetwork inverse;           // cat(s_t, s_t+H) -> (mu, log sigma) of z
+  DenseNetwork inverse;           // cat(s_t, s_t+H) -> (mu, log sigma) of z; empty when not trained
+  DenseNetwork state_prior;       // s -> (mu, log sigma) of z (SPiRL); empty when not trained
   DenseNetwork distance_encoder;  // s -> h(s); empty: Euclidean look-up only
   int64_t state_dim = 0, action_dim = 0, latent_dim = 0;
   float log_sigma_min = -10.f, log_sigma_max = 2.f;
 };
 
-enum class LookupDistance { Learned, Euclidean };
+// Where z comes from.
+enum class SkillSource {
+  InverseLookahead,     // FIST: q_psi(z | s_t, demo state H after the nearest)
+  StatePrior,           // SPiRL: p(z | s_t)
+  StatePriorClosest,    // SPiRL (closest): p(z | nearest demo state)
+  StatePriorLookahead,  // SPiRL (H-steps): p(z | demo state H after the nearest)
+};
 
 struct FistPolicyOptions {
   int64_t horizon = 10;                   // H: look-ahead along the demo
   LookupDistance distance = LookupDistance::Learned;
+  SkillSource source = SkillSource::InverseLookahead;
   bool sample_z = true;                   // sample z (the authors' code) or take the mean
   int reselect_every = 1;                 // k: env steps between skill re-selections
   int64_t max_batch = 1;                  // environments served at once
@@ -38,7 +51,8 @@ struct FistPolicyOptions {
 
 class FistPolicy final : public BatchPolicy {
  public:
-  // `demos` holds the demonstrations, `demo_episodes` their row ranges; every demo state is pooled.
+  // `demos` holds the demonstrations, `demo_episodes` their row ranges; every demo state is pooled
+  // (not needed, and may be empty, for SkillSource::StatePrior).
   FistPolicy(FistNetworks networks, const Dataset& demos, const std::vector<Episode>& demo_episodes,
              const FistPolicyOptions& options);
 
@@ -50,43 +64,37 @@ class FistPolicy final : public BatchPolicy {
   void act(const double* observation, double* action) { act_batch(1, observation, action); }
   // One control step for slots 0..n-1: observations [n, S] -> actions [n, A].
   void act_batch(int64_t n, const double* observations, double* actions) override;
-  // Like act_batch, but conditions on caller-given targets [n, S] instead of the demo look-ahead
-  // (the paper's FIST-oracle ablation; tests).
+  // Like act_batch, but conditions the inverse model on caller-given targets [n, S] instead of the
+  // demo look-ahead (the paper's FIST-oracle ablation; tests).
   void act_batch_with_targets(int64_t n, const double* observations, const double* targets, double* actions);
 
+  // The demo look-up (null for SkillSource::StatePrior).
+  DemoLookup* lookup() { return lookup_.get(); }
   // The pooled demo state nearest to `observation` under the policy's distance.
-  int64_t nearest_demo_state(const double* observation);
-  // The pooled index H steps after `index` within its demo, clamped to the demo's last state.
-  int64_t lookahead_index(int64_t index) const { return lookahead_[static_cast<size_t>(index)]; }
-  const float* demo_state(int64_t index) const { return pool_.data() + index * state_dim_; }
-  int64_t demo_state_count() const { return pool_size_; }
+  int64_t nearest_demo_state(const double* observation) { return lookup_->nearest(observation); }
+  int64_t lookahead_index(int64_t index) const { return lookup_->lookahead_index(index); }
+  const float* demo_state(int64_t index) const { return lookup_->state(index); }
+  int64_t demo_state_count() const { return lookup_->size(); }
   const FistPolicyOptions& options() const { return options_; }
 
  private:
   // Marks the slots among 0..n-1 whose skill is due for re-selection; returns how many.
   int64_t due_slots(int64_t n);
-  // The pooled index nearest to a query already in look-up space (h(s), or s for Euclidean).
-  int64_t nearest_in_pool(const float* query);
-  // Runs the inverse model on the rows gathered in inverse_in_ and draws z for the due slots.
-  void sample_skills();
+  // Runs the skill network on the rows gathered in skill_in_ and draws z for the due slots.
+  void sample_skills(const DenseNetwork& network);
   void decode(int64_t n, const double* observations, double* actions);
 
   FistNetworks nets_;
   FistPolicyOptions options_;
-  int64_t state_dim_, action_dim_, latent_dim_, pool_size_;
-  std::vector<float> pool_;           // [P, S] demo states
-  std::vector<float> pool_embedded_;  // [P, E] h(demo state), or the states for Euclidean
-  std::vector<float> pool_blocks_;    // the same, block-major [P/64][E][64], for the vectorised scan
-  std::vector<float> pool_norms_;     // [P rounded up to 64] squared norms; +inf for the padding
-  std::vector<int64_t> lookahead_;    // [P] pooled index of the look-ahead target
-  int64_t embed_dim_;
+  int64_t state_dim_, action_dim_, latent_dim_;
+  std::unique_ptr<DemoLookup> lookup_;
   // Per slot.
   std::vector<Rng> rngs_;
   std::vector<int> steps_since_select_;
   std::vector<float> z_;  // [B, Z]
   // Scratch, sized for max_batch.
-  std::vector<float> obs_f_, embedded_, inverse_in_, inverse_out_, decoder_in_, decoder_out_, scratch_;
-  std::vector<int64_t> selecting_;  // slots that re-select z this step
+  std::vector<float> obs_f_, skill_in_, skill_out_, decoder_in_, decoder_out_, scratch_;
+  std::vector<int64_t> selecting_, nearest_;  // slots that re-select z this step; their look-ups
 };
 
 }  // namespace fist

@@ -11,6 +11,12 @@
 namespace fist::cli {
 namespace {
 
+std::string method_names() {
+  std::string names;
+  for (const auto& m : pointmaze_methods()) names += (names.empty() ? "" : ", ") + m.name;
+  return names;
+}
+
 int pointmaze_command(const Argv& argv) {
   Args args("fist reproduce pointmaze [--region left|right|bottom|all] [--budget quick|paper] [options]",
             "Reproduces the paper's PointMaze results (Table 4) for FIST: offline data on the blocked maze, demos, "
@@ -22,6 +28,8 @@ int pointmaze_command(const Argv& argv) {
       .option("seed", "0", "random seed of every stage")
       .option("threads", "1", "torch threads for training")
       .option("finetune", "all", "fine-tune all parameters (the paper) or only the inverse model (inverse)")
+      .option("methods", "fist", "comma-separated methods, or all: " + method_names())
+      .option("seeds", "1", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
       .flag("quiet", "no progress lines");
   if (!args.parse(argv)) return 0;
   std::vector<std::string> regions;
@@ -38,6 +46,9 @@ int pointmaze_command(const Argv& argv) {
   if (o.finetune != "all" && o.finetune != "inverse")
     throw Error("--finetune must be all or inverse, got '" + o.finetune + "'");
   o.progress = !args.is_set("quiet");
+  o.methods = parse_method_list(args.str("methods"));
+  o.seeds = static_cast<int>(args.integer("seeds"));
+  if (o.seeds < 1) throw Error("--seeds must be at least 1, got " + args.str("seeds"));
   std::vector<PointMazeRegionResult> results;
   for (const auto& r : regions) {
     o.region = r;
@@ -46,7 +57,7 @@ int pointmaze_command(const Argv& argv) {
   const std::string md = pointmaze_results_markdown(results, o.budget);
   const std::string path = o.work_dir + "/results_" + args.str("region") + ".md";
   write_text_atomically(path, md);
-  std::printf("%s\nwritten to %s (per-region details: result.json, eval_fist.csv, rollouts.png in %s/<region>/)\n",
+  std::printf("%s\nwritten to %s (per-region details: result.json and <method>/seed<k>/eval*.json|csv, rollouts*.png in %s/<region>/)\n",
               md.c_str(), path.c_str(), o.work_dir.c_str());
   return 0;
 }

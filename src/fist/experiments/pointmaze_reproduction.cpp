@@ -1,6 +1,9 @@
 #include "fist/experiments/pointmaze_reproduction.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <optional>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -30,7 +33,7 @@ PointMazeBudget pointmaze_budget(const std::string& name) {
     b.distance_steps = 10000;
     b.distance_finetune_steps = 2000;
   } else if (name == "paper") {
-    b.skill_steps = 30000;
+    b.skill_steps = 10000;
     b.distance_steps = 10000;
     b.distance_finetune_steps = 2000;
   } else if (name == "smoke") {  // checks the pipeline end to end in seconds; results mean nothing
@@ -91,10 +94,163 @@ PaperRow paper_row(const std::string& region) {
   return {359.82, 3.62, 1.0, 0.0};
 }
 
+// The paper's PointMaze numbers for a method (FACTS 4), as text; "-" where it reports none.
+std::pair<std::string, std::string> paper_method_row(const std::string& region, const std::string& method) {
+  const int r = region == "left" ? 0 : region == "right" ? 1 : 2;
+  char length[64], success[64];
+  if (method == "fist") {
+    const PaperRow p = paper_row(region);
+    std::snprintf(length, sizeof length, "%.2f +- %.2f", p.fist_length, p.fist_length_se);
+    std::snprintf(success, sizeof success, "%.2f +- %.2f", p.fist_success, p.fist_success_std);
+    return {length, success};
+  }
+  const double spirl[3][2] = {{1966.7, 0.02}, {2000, 0.0}, {2000, 0.0}};
+  const double bc[3][2] = {{1089.76, 0.74}, {1918.99, 0.07}, {1127.47, 0.87}};
+  const double oracle_length[3] = {236.00, 280.93, 269.89};
+  const double* row = method == "spirl" ? spirl[r] : method == "bc" ? bc[r] : nullptr;
+  if (row) {
+    std::snprintf(length, sizeof length, "%.2f", row[0]);
+    std::snprintf(success, sizeof success, "%.2f", row[1]);
+    return {length, success};
+  }
+  if (method == "fist-oracle") {
+    std::snprintf(length, sizeof length, "%.2f", oracle_length[r]);
+    return {length, "-"};
+  }
+  return {"-", "-"};
+}
+
+}  // namespace
+
+namespace {
+
+nlohmann::json summary_json(const EvaluationSummary& s) {
+  return nlohmann::json{{"mean_length", s.mean_length}, {"length_stderr", s.length_stderr},
+                        {"success_rate", s.success_rate}, {"success_std", s.success_std}, {"episodes", s.episodes}};
+}
+
+AcrossSeeds across_seeds(const std::vector<EvaluationSummary>& runs, double EvaluationSummary::*field) {
+  AcrossSeeds a;
+  if (runs.empty()) return a;
+  for (const auto& r : runs) a.mean += r.*field;
+  a.mean /= static_cast<double>(runs.size());
+  for (const auto& r : runs) a.std += (r.*field - a.mean) * (r.*field - a.mean);
+  a.std = std::sqrt(a.std / static_cast<double>(runs.size()));
+  return a;
+}
+
+// The shared stages of one region, trained on first use.
+class RegionContext final : public PointMazeMethodContext {
+ public:
+  RegionContext(const PointMazeReproductionOptions& o, const std::string& dir, const Dataset& data,
+                const Dataset& demos, const MazeLayout& maze, std::array<double, 2> target,
+                std::function<bool(const std::string&, const std::function<bool()>&)> timed_stage)
+      : o_(o), dir_(dir), data_(data), demos_(demos), maze_(maze), target_(target), timed_(std::move(timed_stage)) {
+    skills_.model = SkillModelConfig::maze(4, 2);
+    // SPiRL's prior p(z | s) trains beside FIST's inverse model: both priors fit the detached
+    // posterior, so neither changes the VAE, and one pretraining serves FIST and SPiRL.
+    skills_.model.with_state_prior = true;
+    skills_.steps = o.budget.skill_steps;
+    skills_.seed = o.seed;
+    skills_.threads = o.threads;
+    skills_.progress = o.progress;
+    distance_.model = DistanceModelConfig::for_state_dim(4);
+    distance_.steps = o.budget.distance_steps;
+    distance_.seed = o.seed;
+    distance_.threads = o.threads;
+    distance_.progress = o.progress;
+  }
+
+  void set_seed(uint64_t seed) {
+    if (seed != seed_) ft_.reset(), dft_.reset();
+    seed_ = seed;
+  }
+
+  const Dataset& data() const override { return data_; }
+  const Dataset& demos() const override { return demos_; }
+  const MazeLayout& maze() const override { return maze_; }
+  std::array<double, 2> target() const override { return target_; }
+  const PointMazeReproductionOptions& options() const override { return o_; }
+  uint64_t seed() const override { return seed_; }
+
+  SkillTrainingConfig skill_finetune_config() const override {
+    SkillTrainingConfig tune = skills_;
+    tune.batch_size = 128;
+    tune.steps = 0;
+    tune.epochs = o_.budget.finetune_epochs;
+    tune.finetune = o_.finetune;
+    tune.seed = seed_;
+    return tune;
+  }
+  DistanceTrainingConfig distance_finetune_config() const override {
+    DistanceTrainingConfig tune = distance_;
+    tune.steps = o_.budget.distance_finetune_steps;
+    tune.seed = seed_;
+    return tune;
+  }
+
+  const TrainingResult& pretrained_skills() override {
+    if (!pre_)
+      pre_ = stage("skill pretraining", [&] { return train_skills(data_, skills_, stage_dir("skills", to_json(skills_))); });
+    return *pre_;
+  }
+  const TrainingResult& finetuned_skills() override {
+    if (!ft_) {
+      const std::string init = pretrained_skills().model_path;
+      const SkillTrainingConfig tune = skill_finetune_config();
+      ft_ = stage("skill fine-tuning",
+                  [&] { return train_skills(demos_, tune, stage_dir("skills_finetuned", to_json(tune), init), init); });
+    }
+    return *ft_;
+  }
+  const TrainingResult& pretrained_distance() override {
+    if (!dpre_)
+      dpre_ = stage("distance pretraining",
+                    [&] { return train_distance(data_, nullptr, distance_, stage_dir("distance", to_json(distance_))); });
+    return *dpre_;
+  }
+  const TrainingResult& finetuned_distance() override {
+    if (!dft_) {
+      const std::string init = pretrained_distance().model_path;
+      const DistanceTrainingConfig tune = distance_finetune_config();
+      dft_ = stage("distance fine-tuning", [&] {
+        return train_distance(data_, &demos_, tune, stage_dir("distance_finetuned", to_json(tune), init), init);
+      });
+    }
+    return *dft_;
+  }
+
+  TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) override {
+    TrainingResult r;
+    timed_(name, [&] { return (r = train()).from_cache; });
+    return r;
+  }
+  std::string stage_dir(const std::string& kind, const std::string& settings_json,
+                        const std::string& parent = "") const override {
+    return keyed_dir(dir_ + "/" + kind, settings_json, parent);
+  }
+
+ private:
+  const PointMazeReproductionOptions& o_;
+  std::string dir_;
+  const Dataset& data_;
+  const Dataset& demos_;
+  const MazeLayout& maze_;
+  std::array<double, 2> target_;
+  std::function<bool(const std::string&, const std::function<bool()>&)> timed_;
+  SkillTrainingConfig skills_;
+  DistanceTrainingConfig distance_;
+  uint64_t seed_ = 0;
+  std::optional<TrainingResult> pre_, ft_, dpre_, dft_;
+};
+
 }  // namespace
 
 PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
+  if (o.methods.empty()) throw Error("reproduce pointmaze: no method to run");
+  if (o.seeds < 1) throw Error("reproduce pointmaze: seeds must be at least 1, got " + std::to_string(o.seeds));
+  for (const auto& m : o.methods) pointmaze_method(m);  // unknown names fail before any work
   const MazeRegion& region = maze_region(o.region);
   const MazeLayout blocked = MazeLayout::builtin(region.blocked_layout);
   const MazeLayout large = MazeLayout::builtin("large");
@@ -109,6 +265,7 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
     const bool cached = run();
     result.stages.push_back({name, seconds_since(t0), cached});
     if (o.progress && cached) std::fprintf(stderr, "   (cached)\n");
+    return cached;
   };
 
   // 1. Offline data on the blocked layout, and the demos on the unblocked maze.
@@ -135,100 +292,107 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
   });
   const Dataset data = read_dataset(data_path);
   const Dataset demos = read_dataset(demos_path);
+  const std::array<double, 2> target{double(region.target.row), double(region.target.col)};
+  RegionContext context(o, dir, data, demos, large, target, stage);
 
-  // 2. Pretraining on the offline data, then fine-tuning on the demos.
-  SkillTrainingConfig skills;
-  skills.model = SkillModelConfig::maze(4, 2);
-  skills.steps = o.budget.skill_steps;
-  skills.seed = o.seed;
-  skills.threads = o.threads;
-  skills.progress = o.progress;
-  TrainingResult pre, ft, dpre, dft;
-  stage("skill pretraining", [&] { return (pre = train_skills(data, skills, keyed_dir(dir + "/skills", to_json(skills)))).from_cache; });
-  SkillTrainingConfig tune = skills;
-  tune.batch_size = 128;
-  tune.steps = 0;
-  tune.epochs = o.budget.finetune_epochs;
-  tune.finetune = o.finetune;
-  stage("skill fine-tuning", [&] {
-    return (ft = train_skills(demos, tune, keyed_dir(dir + "/skills_finetuned", to_json(tune), pre.model_path),
-                        pre.model_path))
-        .from_cache;
-  });
-  DistanceTrainingConfig distance;
-  distance.model = DistanceModelConfig::for_state_dim(4);
-  distance.steps = o.budget.distance_steps;
-  distance.seed = o.seed;
-  distance.threads = o.threads;
-  distance.progress = o.progress;
-  stage("distance pretraining", [&] { return (dpre = train_distance(data, nullptr, distance, keyed_dir(dir + "/distance", to_json(distance)))).from_cache; });
-  DistanceTrainingConfig dtune = distance;
-  dtune.steps = o.budget.distance_finetune_steps;
-  stage("distance fine-tuning", [&] {
-    return (dft = train_distance(data, &demos, dtune, keyed_dir(dir + "/distance_finetuned", to_json(dtune), dpre.model_path),
-                           dpre.model_path))
-        .from_cache;
-  });
-
-  // 3. Evaluation of FIST and, for scale, of the waypoint oracle.
+  // 2. Every method and seed: train what it needs (shared stages once), evaluate from the fixed
+  //    random starts and from the demos' starts. The start states are the same for every seed.
   MazeEvaluationConfig ec;
   ec.starts = o.budget.eval_starts;
   ec.runs = o.budget.eval_runs;
   ec.seed = o.seed;
-  ec.target = {double(region.target.row), double(region.target.col)};
-  MazeEvaluation fist_eval, oracle_eval;
-  stage("evaluation", [&] {
-    auto model = load_skill_model(ft.model_path);
-    auto dist = load_distance_model(dft.model_path);
-    FistPolicyOptions po;
-    po.max_batch = ec.starts * ec.runs;
-    const auto demo_episodes = split_episodes(demos);
-    FistPolicy policy(export_fist_networks(*model, dist.get()), demos, demo_episodes, po);
-    Progress p("evaluate fist", ec.starts * ec.runs, "episodes", o.progress);
-    fist_eval = evaluate_maze(large, policy, ec, &p);
-    p.finish();
-    write_evaluation(fist_eval, dir + "/eval_fist.json", dir + "/eval_fist.csv");
-    OraclePolicy oracle(large, ec.target, ec.starts * ec.runs);
-    oracle_eval = evaluate_maze(large, oracle, ec);
-    write_evaluation(oracle_eval, dir + "/eval_oracle.json", dir + "/eval_oracle.csv");
-    char title[160];
-    std::snprintf(title, sizeof title, "FIST on PointMaze %s: demos and rollouts (success %.2f)", o.region.c_str(),
-                  fist_eval.summary.success_rate);
-    render_rollouts_png(large, &blocked, demos, fist_eval, title, dir + "/rollouts.png");
-    // The same from the demos' own start states: the paper does not say where its fixed starts are.
-    MazeEvaluationConfig dc = ec;
-    dc.given_starts = demo_start_states(demos);
-    const auto fist_demo = evaluate_maze(large, policy, dc);
-    write_evaluation(fist_demo, dir + "/eval_fist_demo_starts.json", dir + "/eval_fist_demo_starts.csv");
-    const auto oracle_demo = evaluate_maze(large, oracle, dc);
-    result.fist_demo_starts = fist_demo.summary;
-    result.oracle_demo_starts = oracle_demo.summary;
-    return false;
-  });
-  result.fist = fist_eval.summary;
+  ec.target = target;
+  ec.given_starts = maze_start_states(large, ec);
+  MazeEvaluationConfig dc = ec;
+  dc.given_starts = demo_start_states(demos);
+  const int64_t max_batch = std::max<int64_t>(static_cast<int64_t>(ec.given_starts.size()),
+                                              static_cast<int64_t>(dc.given_starts.size())) * ec.runs;
+  for (const auto& name : o.methods) {
+    const PointMazeMethod& method = pointmaze_method(name);
+    MethodResult mr;
+    mr.method = name;
+    for (int k = 0; k < o.seeds; ++k) {
+      const uint64_t seed = o.seed + static_cast<uint64_t>(k);
+      context.set_seed(seed);
+      auto policy = method.make(context, max_batch);
+      const std::string out = dir + "/" + name + "/seed" + std::to_string(seed);
+      fs::create_directories(out);
+      MazeEvaluation random_eval, demo_eval;
+      stage("evaluation: " + name + " seed " + std::to_string(seed), [&] {
+        MazeEvaluationConfig rc = ec, dcs = dc;
+        rc.seed = dcs.seed = seed;
+        Progress p("evaluate " + name, static_cast<int64_t>(rc.given_starts.size()) * rc.runs, "episodes", o.progress);
+        random_eval = evaluate_maze(large, *policy, rc, &p);
+        p.finish();
+        demo_eval = evaluate_maze(large, *policy, dcs);
+        write_evaluation(random_eval, out + "/eval.json", out + "/eval.csv");
+        write_evaluation(demo_eval, out + "/eval_demo_starts.json", out + "/eval_demo_starts.csv");
+        char title[200];
+        std::snprintf(title, sizeof title, "%s on PointMaze %s: demos and rollouts (success %.2f)", name.c_str(),
+                      o.region.c_str(), random_eval.summary.success_rate);
+        render_rollouts_png(large, &blocked, demos, random_eval, title, out + "/rollouts.png");
+        std::snprintf(title, sizeof title, "%s on PointMaze %s from the demos' starts (success %.2f)", name.c_str(),
+                      o.region.c_str(), demo_eval.summary.success_rate);
+        render_rollouts_png(large, &blocked, demos, demo_eval, title, out + "/rollouts_demo_starts.png");
+        return false;
+      });
+      mr.seeds.push_back(seed);
+      mr.random_starts.push_back(random_eval.summary);
+      mr.demo_starts.push_back(demo_eval.summary);
+    }
+    mr.length_random = across_seeds(mr.random_starts, &EvaluationSummary::mean_length);
+    mr.success_random = across_seeds(mr.random_starts, &EvaluationSummary::success_rate);
+    mr.length_demo = across_seeds(mr.demo_starts, &EvaluationSummary::mean_length);
+    mr.success_demo = across_seeds(mr.demo_starts, &EvaluationSummary::success_rate);
+    result.methods.push_back(mr);
+  }
+  result.fist = result.methods.front().random_starts.front();
+  result.fist_demo_starts = result.methods.front().demo_starts.front();
+
+  // 3. The waypoint oracle from the same starts, for scale.
+  OraclePolicy oracle(large, target, max_batch);
+  const auto oracle_eval = evaluate_maze(large, oracle, ec);
+  write_evaluation(oracle_eval, dir + "/eval_oracle.json", dir + "/eval_oracle.csv");
   result.oracle = oracle_eval.summary;
+  result.oracle_demo_starts = evaluate_maze(large, oracle, dc).summary;
   result.wall_seconds = seconds_since(t_start);
 
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& s : result.stages) stages.push_back({{"stage", s.stage}, {"seconds", s.seconds}, {"cached", s.cached}});
-  auto summary_json = [](const EvaluationSummary& s) {
-    return nlohmann::json{{"mean_length", s.mean_length}, {"length_stderr", s.length_stderr},
-                          {"success_rate", s.success_rate}, {"success_std", s.success_std}, {"episodes", s.episodes}};
-  };
-  const nlohmann::json j = {{"region", o.region},         {"budget", o.budget.name},
-                            {"seed", o.seed},             {"finetune", o.finetune},
-                            {"fist", summary_json(result.fist)}, {"oracle", summary_json(result.oracle)},
+  nlohmann::json methods = nlohmann::json::object();
+  for (const auto& m : result.methods) {
+    nlohmann::json per_seed = nlohmann::json::array();
+    for (size_t k = 0; k < m.seeds.size(); ++k)
+      per_seed.push_back({{"seed", m.seeds[k]}, {"random_starts", summary_json(m.random_starts[k])},
+                          {"demo_starts", summary_json(m.demo_starts[k])}});
+    auto spread = [](const AcrossSeeds& a) { return nlohmann::json{{"mean", a.mean}, {"std", a.std}}; };
+    methods[m.method] = {{"description", pointmaze_method(m.method).description},
+                         {"seeds", per_seed},
+                         {"across_seeds",
+                          {{"random_starts", {{"mean_length", spread(m.length_random)}, {"success_rate", spread(m.success_random)}}},
+                           {"demo_starts", {{"mean_length", spread(m.length_demo)}, {"success_rate", spread(m.success_demo)}}}}}};
+  }
+  const nlohmann::json j = {{"region", o.region},
+                            {"budget", o.budget.name},
+                            {"seed", o.seed},
+                            {"seeds", o.seeds},
+                            {"finetune", o.finetune},
+                            {"fist", summary_json(result.fist)},
                             {"fist_demo_starts", summary_json(result.fist_demo_starts)},
+                            {"oracle", summary_json(result.oracle)},
                             {"oracle_demo_starts", summary_json(result.oracle_demo_starts)},
-                            {"pretraining", pre.final_metrics}, {"finetuning", ft.final_metrics},
-                            {"stages", stages},           {"wall_seconds", result.wall_seconds}};
+                            {"methods", methods},
+                            {"stages", stages},
+                            {"wall_seconds", result.wall_seconds}};
   write_text_atomically(dir + "/result.json", j.dump(2) + "\n");
   return result;
 }
 
 std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>& results, const PointMazeBudget& budget) {
-  std::string md = "| region | starts | FIST length (ours) | FIST length (paper) | FIST success (ours) | FIST success (paper) | "
-                   "waypoint oracle length | wall time |\n|---|---|---|---|---|---|---|---|\n";
+  const std::string first_method = results.empty() ? "fist" : results.front().methods.front().method;
+  std::string md = "| region | starts | " + first_method + " length (ours) | FIST length (paper) | " + first_method +
+                   " success (ours) | FIST success (paper) | waypoint oracle length | wall time |\n"
+                   "|---|---|---|---|---|---|---|---|\n";
   char line[512];
   for (const auto& r : results) {
     const PaperRow p = paper_row(r.region);
@@ -236,7 +400,7 @@ std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>&
       const char* starts;
       const EvaluationSummary& fist;
       const EvaluationSummary& oracle;
-    } rows[] = {{"random", r.fist, r.oracle}, {"demos' starts", r.fist_demo_starts, r.oracle_demo_starts}};
+    } rows[] = {{"demos' starts", r.fist_demo_starts, r.oracle_demo_starts}, {"random", r.fist, r.oracle}};
     for (const auto& row : rows) {
       std::snprintf(line, sizeof line,
                     "| %s | %s | %.2f +- %.2f | %.2f +- %.2f | %.2f +- %.2f | %.2f +- %.2f | %.2f | %.0f s |\n",
@@ -251,9 +415,30 @@ std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>&
         std::to_string(budget.distance_steps) + " distance steps, fine-tuning " +
         std::to_string(static_cast<int>(budget.finetune_epochs)) + " epochs over the demos' windows (batch 128); " +
         std::to_string(budget.eval_starts) + " start states x " + std::to_string(budget.eval_runs) +
-        " runs, cap 2000 steps; 'random' starts are drawn from the seed (uniform free cells), 'demos' starts' "
-        "are the 10 demonstrations' first states (the paper does not say which it used). Length: mean over runs +- standard error; success: mean +- standard deviation "
-        "across runs. The waypoint oracle is the data's controller without action noise, for scale.\n";
+        " runs, cap 2000 steps. 'demos' starts' are the 10 demonstrations' first states (the authors' code reads "
+        "its 10 fixed starts from a per-region file; starting where the demos started is our reading of it); "
+        "'random' starts are uniform free cells drawn from the seed, a harder test. Length: mean over runs +- "
+        "standard error; success: mean +- standard deviation across runs (first seed). The waypoint oracle is the "
+        "data's controller without action noise, for scale.\n";
+
+  bool several = false;
+  for (const auto& r : results) several = several || r.methods.size() > 1 || r.methods.front().seeds.size() > 1;
+  if (!several) return md;
+  md += "\n### Every method (mean +- std across seeds)\n\n| region | method | seeds | length, demos' starts | success, "
+        "demos' starts | length, random starts | success, random starts | paper length | paper success |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : results) {
+    for (const auto& m : r.methods) {
+      const auto paper = paper_method_row(r.region, m.method);
+      std::snprintf(line, sizeof line, "| %s | %s | %zu | %.1f +- %.1f | %.2f +- %.2f | %.1f +- %.1f | %.2f +- %.2f | %s | %s |\n",
+                    r.region.c_str(), m.method.c_str(), m.seeds.size(), m.length_demo.mean, m.length_demo.std,
+                    m.success_demo.mean, m.success_demo.std, m.length_random.mean, m.length_random.std,
+                    m.success_random.mean, m.success_random.std, paper.first.c_str(), paper.second.c_str());
+      md += line;
+    }
+  }
+  md += "\nPaper: Table 4 (FIST, SPiRL, BC+FT) and the oracle ablation (FIST (oracle) length); '-' where the paper "
+        "reports no PointMaze number for that method.\n";
   return md;
 }
 

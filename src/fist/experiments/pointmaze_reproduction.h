@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fist/evaluation/maze_evaluation.h"
+#include "fist/experiments/pointmaze_method.h"
 
 namespace fist {
 
@@ -30,6 +31,10 @@ struct PointMazeReproductionOptions {
   int threads = 1;
   std::string finetune = "all";  // "all" (the paper) or "inverse" (the authors' maze configs)
   bool progress = true;
+  std::vector<std::string> methods = {"fist"};  // names from pointmaze_methods()
+  // Seeds seed, seed+1, ...: each fine-tunes, trains the method's own models and evaluates anew;
+  // the data, demos and pretrained models are shared (seed `seed`).
+  int seeds = 1;
 };
 
 struct StageTiming {
@@ -38,10 +43,24 @@ struct StageTiming {
   bool cached = false;
 };
 
+// Mean and population standard deviation of one statistic across seeds.
+struct AcrossSeeds {
+  double mean = 0, std = 0;
+};
+
+struct MethodResult {
+  std::string method;
+  std::vector<uint64_t> seeds;
+  std::vector<EvaluationSummary> random_starts, demo_starts;  // per seed
+  AcrossSeeds length_random, success_random, length_demo, success_demo;
+};
+
 struct PointMazeRegionResult {
   std::string region;
-  EvaluationSummary fist, oracle;                          // fixed random starts (the protocol)
-  EvaluationSummary fist_demo_starts, oracle_demo_starts;  // starting from the demos' first states
+  std::vector<MethodResult> methods;
+  // The first method's first seed (FIST in the default run), for the main table.
+  EvaluationSummary fist, fist_demo_starts;
+  EvaluationSummary oracle, oracle_demo_starts;  // the waypoint oracle from the same starts
   std::vector<StageTiming> stages;
   double wall_seconds = 0;
   std::string directory;
@@ -50,6 +69,7 @@ struct PointMazeRegionResult {
 PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOptions& options);
 
 // A markdown table of our numbers beside the paper's (Table 4), with the oracle's length for scale.
+// With several methods, a second table lists every method (mean +- std across seeds).
 std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>& results, const PointMazeBudget& budget);
 
 }  // namespace fist

@@ -12,6 +12,7 @@
 #include "fist/models/allocator.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/checkpoint.h"
+#include "fist/training/training_loop.h"
 #include "fist/training/window_sampler.h"
 
 namespace fist {
@@ -118,26 +119,21 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
   torch::optim::Adam optimizer(trainable, torch::optim::AdamOptions(config.learning_rate));
 
   Rng rng(derive_seed(config.seed, 1));
-  LoopBookkeeping book;
-  if (start == RunStart::Resume) {
-    TrainerState state = load_checkpoint(paths.checkpoint, *model, optimizer);
-    rng.set_state(state.rng);
-    set_torch_cpu_rng_state(state.torch_rng);
-    book = LoopBookkeeping::from_json(state.extra_json, state.step, paths.checkpoint);
-    if (book.step > config.steps)
-      throw Error(paths.checkpoint + ": checkpoint is at step " + std::to_string(book.step) + ", beyond the run's " +
-                  std::to_string(config.steps) + " steps");
-  }
-  JsonlLog log(paths.log, start == RunStart::Resume ? book.step : -1);
-
-  const std::string what = "train distance (" + out_dir + ")";
-  LoopTimer timer(book, config.steps, config.batch_size, finetuning ? "finetune distance" : "train distance",
-                  config.progress, "pairs");
+  TrainingLoopSpec spec;
+  spec.what = "train distance (" + out_dir + ")";
+  spec.label = finetuning ? "finetune distance" : "train distance";
+  spec.unit = "pairs";
+  spec.steps = config.steps;
+  spec.batch_size = config.batch_size;
+  spec.log_every = config.log_every;
+  spec.checkpoint_every = config.checkpoint_every;
+  spec.progress = config.progress;
+  spec.stop_after_step = hooks.stop_after_step;
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   const int64_t state_dim = config.model.state_dim;
   const auto labels = labels_for(config.batch_size);
 
-  for (int64_t step = book.step + 1; step <= config.steps; ++step) {
+  auto outcome = run_training_loop(paths, start, spec, *model, optimizer, rng, [&](int64_t step) {
     DistanceBatch batch{torch::empty({config.batch_size, state_dim}, f32),
                         torch::empty({config.batch_size, state_dim}, f32)};
     float* anchors = batch.anchors.data_ptr<float>();
@@ -150,42 +146,16 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
     auto loss = torch::nn::functional::cross_entropy(logits, labels);
     if (step == hooks.nan_at_step) loss = loss * std::numeric_limits<double>::quiet_NaN();
     const double top1 = logits.detach().argmax(1).eq(labels).to(torch::kFloat64).mean().item<double>();
-    const std::vector<std::pair<std::string, double>> values = {{"infonce", loss.item<double>()}, {"top1", top1}};
-    check_finite_losses(values, step, what);
+    std::vector<std::pair<std::string, double>> values = {{"infonce", loss.item<double>()}, {"top1", top1}};
+    check_finite_losses(values, step, spec.what);
     clear_gradients(trainable);
     loss.backward();
     optimizer.step();
+    return values;
+  });
+  if (!outcome.finished) return outcome.result;
 
-    book.accumulate(values);
-    const bool last = step == config.steps;
-    if (step % config.log_every == 0 || last) {
-      Json line;
-      line["step"] = step;
-      for (const auto& [k, v] : book.finish_interval()) line[k] = v;
-      line["windows_per_second"] = timer.windows_per_second(step);
-      line["lr"] = optimizer.param_groups()[0].options().get_lr();
-      line["elapsed"] = timer.elapsed();
-      log.write(line.dump());
-    }
-    book.step = step;
-    if (step % config.checkpoint_every == 0 || last) {
-      if (!all_finite(*model))
-        throw Error(what + ": parameters became non-finite by step " + std::to_string(step) +
-                    "; training stopped (the last checkpoint written before it is kept)");
-      TrainerState state;
-      state.step = step;
-      state.rng = rng.state();
-      state.extra_json = book.to_json(timer.elapsed());
-      save_checkpoint(paths.checkpoint, *model, optimizer, state);
-    }
-    timer.tick(step, book);
-    if (step == hooks.stop_after_step && !last) {
-      return training_result_at(step, timer, book);
-    }
-  }
-  timer.finish(book);
-
-  TrainingResult result = training_result_at(config.steps, timer, book);
+  TrainingResult result = outcome.result;
   result.model_path = paths.model;
   Json info;
   info["horizon"] = config.horizon;

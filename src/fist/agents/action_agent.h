@@ -1,0 +1,32 @@
+#pragma once
+// The atomic-action baselines as policies: BC+FT acts with the mean of pi(a | s_t); Goal-BC with
+// the mean of q(a | s_t, target), the target found by FIST's demo look-up (demo_lookup.h). Plain
+// float networks (dense_network.h); nothing is allocated per step.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "fist/agents/batch_policy.h"
+#include "fist/agents/demo_lookup.h"
+#include "fist/agents/dense_network.h"
+
+namespace fist {
+
+class ActionAgent final : public BatchPolicy {
+ public:
+  // `policy` maps s (or cat(s, target) when `lookup` is given) to (mu, log sigma) of the action.
+  ActionAgent(DenseNetwork policy, int64_t state_dim, int64_t action_dim, std::unique_ptr<DemoLookup> lookup,
+              int64_t max_batch);
+  int64_t max_batch() const override { return max_batch_; }
+  void reset(int64_t slot, uint64_t seed) override;
+  void act_batch(int64_t n, const double* observations, double* actions) override;
+
+ private:
+  DenseNetwork policy_;
+  int64_t state_dim_, action_dim_, max_batch_;
+  std::unique_ptr<DemoLookup> lookup_;
+  std::vector<float> obs_f_, in_, out_, scratch_;
+  std::vector<int64_t> nearest_;
+};
+
+}  // namespace fist

@@ -1,0 +1,58 @@
+// The atomic-action baselines: BC+FT (paper section 4.1) and Goal-BC (appendix, the ablation of the
+// inverse skill model), each pretrained on the offline data and fine-tuned on the demos with the
+// skill model's budgets (pretraining steps at batch 1024; 50 epochs over the demos at batch 128).
+#include "fist/agents/action_agent.h"
+#include "fist/agents/export_networks.h"
+#include "fist/experiments/methods/methods.h"
+#include "fist/experiments/pointmaze_reproduction.h"
+#include "fist/training/action_policy_trainer.h"
+#include "fist/training/distance_trainer.h"
+
+namespace fist {
+namespace {
+
+PointMazeMethod action_method(std::string name, std::string description, bool goal_conditioned) {
+  const std::string kind = goal_conditioned ? "goal_bc" : "bc";
+  return {std::move(name), std::move(description), [goal_conditioned, kind](PointMazeMethodContext& c, int64_t max_batch) {
+            const SkillTrainingConfig skills = c.skill_finetune_config();
+            ActionTrainingConfig pre;
+            pre.model.goal_conditioned = goal_conditioned;
+            pre.steps = c.pretrained_skills().steps;
+            pre.seed = c.options().seed;
+            pre.threads = skills.threads;
+            pre.progress = skills.progress;
+            const TrainingResult p = c.stage(kind + " pretraining", [&] {
+              return train_action_policy(c.data(), pre, c.stage_dir(kind, to_json(pre)));
+            });
+            ActionTrainingConfig tune = pre;
+            tune.batch_size = skills.batch_size;
+            tune.epochs = skills.epochs;
+            tune.seed = c.seed();
+            const TrainingResult f = c.stage(kind + " fine-tuning", [&] {
+              return train_action_policy(c.demos(), tune, c.stage_dir(kind + "_finetuned", to_json(tune), p.model_path),
+                                         p.model_path);
+            });
+            auto policy = load_action_policy(f.model_path);
+            std::unique_ptr<DemoLookup> lookup;
+            if (goal_conditioned) {
+              auto distance = load_distance_model(c.finetuned_distance().model_path);
+              lookup = std::make_unique<DemoLookup>(c.demos(), split_episodes(c.demos()), pre.horizon,
+                                                    LookupDistance::Learned, export_distance_encoder(*distance),
+                                                    max_batch);
+            }
+            return std::unique_ptr<BatchPolicy>(std::make_unique<ActionAgent>(
+                export_action_policy(*policy), c.demos().observation_dim(), c.demos().action_dim(), std::move(lookup),
+                max_batch));
+          }};
+}
+
+}  // namespace
+
+PointMazeMethod bc_method() {
+  return action_method("bc", "BC+FT: a Gaussian policy pi(a | s) trained on the data, fine-tuned on the demos", false);
+}
+PointMazeMethod goal_bc_method() {
+  return action_method("goal-bc", "Goal-BC: q(a_t | s_t, s_t+H) on atomic actions, driven by FIST's look-up", true);
+}
+
+}  // namespace fist

@@ -1,0 +1,113 @@
+// FIST and its ablations (paper Table 4; section 4.3; appendix C).
+#include "fist/agents/export_networks.h"
+#include "fist/agents/oracle_target_policy.h"
+#include "fist/experiments/methods/methods.h"
+#include "fist/experiments/pointmaze_reproduction.h"
+#include "fist/training/distance_trainer.h"
+#include "fist/training/skill_trainer.h"
+
+namespace fist {
+
+std::unique_ptr<FistPolicy> make_skill_policy(const std::string& skills_path, const std::string& distance_path,
+                                              const Dataset& demos, FistPolicyOptions options) {
+  auto model = load_skill_model(skills_path);
+  DistanceModel distance{nullptr};
+  if (!distance_path.empty()) distance = load_distance_model(distance_path);
+  return std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
+                                      split_episodes(demos), options);
+}
+
+namespace {
+
+FistPolicyOptions batch_options(int64_t max_batch) {
+  FistPolicyOptions o;
+  o.max_batch = max_batch;
+  return o;
+}
+
+// The fine-tuned skills and distance with `adjust` applied to the paper's settings.
+PointMazeMethod fist_variant(std::string name, std::string description,
+                             std::function<void(FistPolicyOptions&)> adjust) {
+  return {std::move(name), std::move(description), [adjust](PointMazeMethodContext& c, int64_t max_batch) {
+            FistPolicyOptions o = batch_options(max_batch);
+            adjust(o);
+            const std::string distance =
+                o.distance == LookupDistance::Learned ? c.finetuned_distance().model_path : std::string();
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), o));
+          }};
+}
+
+}  // namespace
+
+PointMazeMethod fist_method() {
+  return fist_variant("fist", "FIST: fine-tuned skills, learned distance look-up, z sampled every step",
+                      [](FistPolicyOptions&) {});
+}
+
+PointMazeMethod fist_euclidean_method() {
+  return fist_variant("fist-euclidean", "FIST with the Euclidean look-up instead of the learned distance",
+                      [](FistPolicyOptions& o) { o.distance = LookupDistance::Euclidean; });
+}
+
+PointMazeMethod fist_reselect_method(int every) {
+  return fist_variant("fist-reselect-" + std::to_string(every),
+                      "FIST with z re-selected every " + std::to_string(every) + " steps",
+                      [every](FistPolicyOptions& o) { o.reselect_every = every; });
+}
+
+PointMazeMethod fist_no_finetune_method() {
+  return {"fist-no-ft", "FIST-no-FT: the pretrained skills and distance, not fine-tuned on the demos",
+          [](PointMazeMethodContext& c, int64_t max_batch) {
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(
+                c.pretrained_skills().model_path, c.pretrained_distance().model_path, c.demos(), batch_options(max_batch)));
+          }};
+}
+
+PointMazeMethod fist_no_pretrain_method() {
+  return {"fist-no-pretrain", "FIST-no-pretrain: skills and distance trained on the demos alone",
+          [](PointMazeMethodContext& c, int64_t max_batch) {
+            SkillTrainingConfig skills = c.skill_finetune_config();  // 50 epochs over the demos' windows
+            skills.model = SkillModelConfig::maze(c.demos().observation_dim(), c.demos().action_dim());
+            const TrainingResult s = c.stage("skills on the demos alone", [&] {
+              return train_skills(c.demos(), skills, c.stage_dir("skills_demos_only", to_json(skills)));
+            });
+            DistanceTrainingConfig distance = c.distance_finetune_config();
+            distance.demo_fraction = 0;
+            const TrainingResult d = c.stage("distance on the demos alone", [&] {
+              return train_distance(c.demos(), nullptr, distance, c.stage_dir("distance_demos_only", to_json(distance)));
+            });
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, c.demos(), batch_options(max_batch)));
+          }};
+}
+
+PointMazeMethod fist_oracle_method() {
+  return {"fist-oracle", "FIST (oracle): the target is where the noiseless waypoint controller is H steps ahead",
+          [](PointMazeMethodContext& c, int64_t max_batch) {
+            FistPolicyOptions o = batch_options(max_batch);
+            o.distance = LookupDistance::Euclidean;  // the look-up is unused; no distance model needed
+            auto skills = make_skill_policy(c.finetuned_skills().model_path, "", c.demos(), o);
+            return std::unique_ptr<BatchPolicy>(std::make_unique<OracleTargetPolicy>(
+                std::move(skills), c.maze(), c.target(), static_cast<int>(o.horizon)));
+          }};
+}
+
+PointMazeMethod fist_one_shot_method() {
+  return {"fist-one-shot", "FIST from one demo: fine-tuned on and looking up only the first demo",
+          [](PointMazeMethodContext& c, int64_t max_batch) {
+            const auto episodes = split_episodes(c.demos());
+            const Dataset one = select_episodes(c.demos(), {episodes.front()});
+            const SkillTrainingConfig tune = c.skill_finetune_config();
+            const std::string pre = c.pretrained_skills().model_path;
+            const TrainingResult s = c.stage("skill fine-tuning on one demo", [&] {
+              return train_skills(one, tune, c.stage_dir("skills_one_shot", to_json(tune), pre), pre);
+            });
+            const DistanceTrainingConfig dtune = c.distance_finetune_config();
+            const std::string dpre = c.pretrained_distance().model_path;
+            const TrainingResult d = c.stage("distance fine-tuning on one demo", [&] {
+              return train_distance(c.data(), &one, dtune, c.stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
+            });
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, one, batch_options(max_batch)));
+          }};
+}
+
+}  // namespace fist

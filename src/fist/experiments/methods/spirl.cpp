@@ -1,0 +1,33 @@
+// SPiRL adapted to imitation (paper section 4.1) and the look-up ablations of Table 6: the same
+// pretrained and fine-tuned skill model, with z from SPiRL's state prior p(z | s).
+#include "fist/experiments/methods/methods.h"
+
+namespace fist {
+namespace {
+
+PointMazeMethod spirl_variant(std::string name, std::string description, SkillSource source) {
+  return {std::move(name), std::move(description), [source](PointMazeMethodContext& c, int64_t max_batch) {
+            FistPolicyOptions o;
+            o.max_batch = max_batch;
+            o.source = source;
+            const std::string distance = source == SkillSource::StatePrior ? "" : c.finetuned_distance().model_path;
+            if (source == SkillSource::StatePrior) o.distance = LookupDistance::Euclidean;  // no look-up at all
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), o));
+          }};
+}
+
+}  // namespace
+
+PointMazeMethod spirl_method() {
+  return spirl_variant("spirl", "SPiRL: fine-tuned skills, z ~ p(z | s_t) from the state prior", SkillSource::StatePrior);
+}
+PointMazeMethod spirl_closest_method() {
+  return spirl_variant("spirl-closest", "SPiRL (closest): z ~ p(z | the nearest demo state)",
+                       SkillSource::StatePriorClosest);
+}
+PointMazeMethod spirl_h_steps_method() {
+  return spirl_variant("spirl-h-steps", "SPiRL (H-steps): z ~ p(z | the demo state H after the nearest)",
+                       SkillSource::StatePriorLookahead);
+}
+
+}  // namespace fist

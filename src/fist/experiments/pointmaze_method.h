@@ -1,0 +1,67 @@
+#pragma once
+// The methods that `fist reproduce pointmaze --methods ...` compares (paper Table 4, section 4.3,
+// appendix C): FIST, its ablations, SPiRL, BC+FT and Goal-BC. A method turns the shared stages of
+// a region (offline data, demos, pretrained and fine-tuned models, each trained once and cached on
+// disk by its settings) into a policy for the evaluation runner, training whatever only it needs.
+//
+// Adding a method: one file under experiments/methods/ defining a PointMazeMethod, and one line in
+// experiments/methods/registry.cpp.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fist/agents/batch_policy.h"
+#include "fist/data/dataset.h"
+#include "fist/envs/maze_layout.h"
+#include "fist/training/training_config.h"
+
+namespace fist {
+
+struct PointMazeReproductionOptions;
+
+// What a method may use. The shared models are trained on first use and cached (on disk by the
+// hash of their settings, in memory for the run), so methods that share a stage share its cost.
+class PointMazeMethodContext {
+ public:
+  virtual ~PointMazeMethodContext() = default;
+  virtual const Dataset& data() const = 0;           // the offline data (blocked layout)
+  virtual const Dataset& demos() const = 0;          // the 10 demos (unblocked maze)
+  virtual const MazeLayout& maze() const = 0;        // where evaluation runs
+  virtual std::array<double, 2> target() const = 0;  // the demos' goal
+  virtual const PointMazeReproductionOptions& options() const = 0;
+  virtual uint64_t seed() const = 0;                 // this run's seed (fine-tuning, method training)
+  // Skill model pretrained on the data (FIST's inverse model and SPiRL's prior beside each other),
+  // and the same fine-tuned on the demos with this seed.
+  virtual const TrainingResult& pretrained_skills() = 0;
+  virtual const TrainingResult& finetuned_skills() = 0;
+  // The contrastive distance pretrained on the data, and fine-tuned with demo pairs.
+  virtual const TrainingResult& pretrained_distance() = 0;
+  virtual const TrainingResult& finetuned_distance() = 0;
+  // The settings of the shared fine-tuning stages (this seed), for methods that fine-tune otherwise.
+  virtual SkillTrainingConfig skill_finetune_config() const = 0;
+  virtual DistanceTrainingConfig distance_finetune_config() const = 0;
+  // A method-specific stage: `train` runs (timed, with a progress header) unless its result is cached.
+  virtual TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) = 0;
+  // A stage directory for `kind` (e.g. "bc") keyed by the hash of `settings_json` and `parent`.
+  virtual std::string stage_dir(const std::string& kind, const std::string& settings_json,
+                                const std::string& parent = "") const = 0;
+};
+
+struct PointMazeMethod {
+  std::string name;
+  std::string description;  // one line, for --help and the results page
+  // A policy serving up to `max_batch` episodes at once.
+  std::function<std::unique_ptr<BatchPolicy>(PointMazeMethodContext& context, int64_t max_batch)> make;
+};
+
+// Every registered method, in the results page's order.
+const std::vector<PointMazeMethod>& pointmaze_methods();
+// Throws fist::Error listing the known names when `name` is not one.
+const PointMazeMethod& pointmaze_method(const std::string& name);
+// "fist,spirl" -> those methods; "all" -> every method; names checked.
+std::vector<std::string> parse_method_list(const std::string& list);
+
+}  // namespace fist

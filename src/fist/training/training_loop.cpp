@@ -1,0 +1,56 @@
+#include "fist/training/training_loop.h"
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/error.h"
+
+namespace fist {
+
+TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, const TrainingLoopSpec& spec,
+                                      torch::nn::Module& model, torch::optim::Optimizer& optimizer, Rng& rng,
+                                      const TrainingStep& step_fn) {
+  LoopBookkeeping book;
+  if (start == RunStart::Resume) {
+    TrainerState state = load_checkpoint(paths.checkpoint, model, optimizer);
+    rng.set_state(state.rng);
+    set_torch_cpu_rng_state(state.torch_rng);
+    book = LoopBookkeeping::from_json(state.extra_json, state.step, paths.checkpoint);
+    if (book.step > spec.steps)
+      throw Error(paths.checkpoint + ": checkpoint is at step " + std::to_string(book.step) + ", beyond the run's " +
+                  std::to_string(spec.steps) + " steps");
+  }
+  JsonlLog log(paths.log, start == RunStart::Resume ? book.step : -1);
+  LoopTimer timer(book, spec.steps, spec.batch_size, spec.label, spec.progress, spec.unit);
+
+  for (int64_t step = book.step + 1; step <= spec.steps; ++step) {
+    const auto values = step_fn(step);
+    book.accumulate(values);
+    const bool last = step == spec.steps;
+    if (step % spec.log_every == 0 || last) {
+      nlohmann::ordered_json line;
+      line["step"] = step;
+      for (const auto& [k, v] : book.finish_interval()) line[k] = v;
+      line["windows_per_second"] = timer.windows_per_second(step);
+      line["lr"] = optimizer.param_groups()[0].options().get_lr();
+      line["elapsed"] = timer.elapsed();
+      log.write(line.dump());
+    }
+    book.step = step;
+    if (step % spec.checkpoint_every == 0 || last) {
+      if (!all_finite(model))
+        throw Error(spec.what + ": parameters became non-finite by step " + std::to_string(step) +
+                    "; training stopped (the last checkpoint written before it is kept)");
+      TrainerState state;
+      state.step = step;
+      state.rng = rng.state();
+      state.extra_json = book.to_json(timer.elapsed());
+      save_checkpoint(paths.checkpoint, model, optimizer, state);
+    }
+    timer.tick(step, book);
+    if (step == spec.stop_after_step && !last) return {training_result_at(step, timer, book), false};
+  }
+  timer.finish(book);
+  return {training_result_at(spec.steps, timer, book), true};
+}
+
+}  // namespace fist
