@@ -22,7 +22,8 @@ int control_step_benchmark(const cli::Argv& argv) {
   args.option("steps", "20000", "timed steps at batch 1")
       .option("batch", "100", "environments per batched step")
       .option("distance", "learned", "learned or euclidean look-up")
-      .option("json", "", "write results as JSON to this file");
+      .option("json", "", "write results as JSON to this file")
+      .flag("half", "store the networks' weights in half precision");
   if (!args.parse(argv)) return 0;
   set_torch_threads(1);
   seed_torch(0);
@@ -35,6 +36,7 @@ int control_step_benchmark(const cli::Argv& argv) {
   o.distance = args.str("distance") == "euclidean" ? LookupDistance::Euclidean : LookupDistance::Learned;
   const int64_t batch = args.integer("batch");
   o.max_batch = batch;
+  o.half_precision_weights = args.is_set("half");
   FistPolicy policy(export_fist_networks(*model, distance.get()), demos, split_episodes(demos), o);
 
   using clock = std::chrono::steady_clock;
@@ -53,7 +55,9 @@ int control_step_benchmark(const cli::Argv& argv) {
   const double median = micros[micros.size() / 2], p99 = micros[micros.size() * 99 / 100];
 
   // Where the time goes: each exported network alone at batch 1.
-  const FistNetworks nets = export_fist_networks(*model, distance.get());
+  FistNetworks nets = export_fist_networks(*model, distance.get());
+  if (o.half_precision_weights)
+    for (DenseNetwork* net : {&nets.decoder, &nets.inverse, &nets.distance_encoder}) net->use_half_precision_weights();
   auto time_network = [&](const DenseNetwork& net) {
     std::vector<float> in(static_cast<size_t>(net.input_dim()), 0.5f), out(static_cast<size_t>(net.output_dim())),
         scratch(static_cast<size_t>(net.scratch_floats(1)));
@@ -76,9 +80,9 @@ int control_step_benchmark(const cli::Argv& argv) {
   for (int64_t r = 0; r < rounds; ++r) policy.act_batch(batch, obs_b.data(), act_b.data());
   const double batched = rounds * batch / std::chrono::duration<double>(clock::now() - t1).count();
   std::printf("control step over %lld pooled demo states (%s look-up): median %.2f us, p99 %.2f us at batch 1; "
-              "%.0f steps/s at batch %lld\n",
+              "%.0f steps/s at batch %lld (%s weights)\n",
               static_cast<long long>(policy.demo_state_count()), args.str("distance").c_str(), median, p99, batched,
-              static_cast<long long>(batch));
+              static_cast<long long>(batch), o.half_precision_weights ? "half" : "float");
   std::printf("median per network at batch 1: inverse %.2f us, decoder %.2f us, distance encoder %.2f us "
               "(the rest of a step is the scan over the pooled demo states)\n",
               inverse_us, decoder_us, embed_us);
@@ -86,6 +90,7 @@ int control_step_benchmark(const cli::Argv& argv) {
     nlohmann::json j = {{"benchmark", "control-step"}, {"demo_states", policy.demo_state_count()},
                         {"distance", args.str("distance")}, {"median_us", median}, {"p99_us", p99},
                         {"batch", batch}, {"batched_steps_per_second", batched},
+                        {"half_precision_weights", o.half_precision_weights},
                         {"inverse_us", inverse_us}, {"decoder_us", decoder_us}, {"distance_encoder_us", embed_us}};
     write_text_atomically(args.str("json"), j.dump(2) + "\n");
   }

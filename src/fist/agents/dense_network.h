@@ -13,6 +13,7 @@ enum class Activation : uint8_t { None, Relu, LeakyRelu };
 struct DenseLayer {
   int64_t in = 0, out = 0;
   std::vector<float> weight_t;  // [in, out]: transposed, so the inner loop runs over outputs
+  std::vector<uint16_t> weight_t_half;  // the same in IEEE half precision, when the network uses it
   std::vector<float> bias;      // [out]
   Activation activation = Activation::None;
   float leaky_slope = 0.2f;
@@ -27,6 +28,13 @@ class DenseNetwork {
   int64_t input_dim() const { return layers_.empty() ? 0 : layers_.front().in; }
   int64_t output_dim() const { return layers_.empty() ? 0 : layers_.back().out; }
   int64_t max_width() const;
+  // Stores the weights in IEEE half precision (biases and arithmetic stay float32): half the bytes
+  // to stream per step, for control loops where the networks do not stay in cache. Weights change
+  // by at most 2^-11 relative (values beyond the half range, ~65504, are refused).
+  void use_half_precision_weights();
+  bool half_precision_weights() const { return half_; }
+  // Bytes of weights and biases.
+  int64_t parameter_bytes() const;
   // Floats of scratch that forward() needs for `rows` rows.
   int64_t scratch_floats(int64_t rows) const { return 2 * rows * max_width(); }
   // x [rows, input_dim] -> y [rows, output_dim]. `scratch` holds scratch_floats(rows) floats;
@@ -36,6 +44,7 @@ class DenseNetwork {
 
  private:
   std::vector<DenseLayer> layers_;
+  bool half_ = false;
 };
 
 }  // namespace fist

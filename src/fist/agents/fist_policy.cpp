@@ -12,6 +12,9 @@ FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::v
     : nets_(std::move(networks)), options_(options), state_dim_(nets_.state_dim), action_dim_(nets_.action_dim),
       latent_dim_(nets_.latent_dim) {
   if (options_.reselect_every < 1) throw Error("FIST policy: re-selection interval must be at least 1 step");
+  if (options_.half_precision_weights)
+    for (DenseNetwork* net : {&nets_.decoder, &nets_.inverse, &nets_.state_prior, &nets_.distance_encoder})
+      if (!net->empty()) net->use_half_precision_weights();
   if (options_.max_batch < 1) throw Error("FIST policy: max batch must be at least 1");
   const bool uses_inverse = options_.source == SkillSource::InverseLookahead;
   const DenseNetwork& skill_net = uses_inverse ? nets_.inverse : nets_.state_prior;

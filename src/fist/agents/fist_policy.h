@@ -47,6 +47,7 @@ struct FistPolicyOptions {
   bool sample_z = true;                   // sample z (the authors' code) or take the mean
   int reselect_every = 1;                 // k: env steps between skill re-selections
   int64_t max_batch = 1;                  // environments served at once
+  bool half_precision_weights = false;    // store the networks' weights as IEEE halves (dense_network.h)
 };
 
 class FistPolicy final : public BatchPolicy {

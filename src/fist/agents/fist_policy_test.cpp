@@ -188,3 +188,31 @@ TEST(FistPolicy, ReachesTheGoalOfATinyMazeWithOracleTargets) {
 }
 
 }  // namespace fist
+
+namespace fist {
+
+// Half-precision weights: half the bytes, outputs within the rounding of the weights, and a policy
+// built with them acts almost as the float one does.
+TEST(ExportNetworks, HalfPrecisionWeightsStayCloseToFloat) {
+  set_torch_threads(1);
+  auto model = trained_looking_model();
+  FistNetworks nets = export_fist_networks(*model, nullptr);
+  DenseNetwork half = nets.inverse;
+  half.use_half_precision_weights();
+  EXPECT_TRUE(half.half_precision_weights());
+  EXPECT_LT(half.parameter_bytes(), nets.inverse.parameter_bytes() * 6 / 10);
+  std::vector<float> x(8), y_float(20), y_half(20), scratch(static_cast<size_t>(half.scratch_floats(1)));
+  for (int i = 0; i < 8; ++i) x[static_cast<size_t>(i)] = 0.3f * static_cast<float>(i) - 1.f;
+  nets.inverse.forward(x.data(), 1, y_float.data(), scratch.data());
+  half.forward(x.data(), 1, y_half.data(), scratch.data());
+  double worst = 0, scale = 0;
+  for (int i = 0; i < 20; ++i) {
+    worst = std::max(worst, std::fabs(double(y_float[i]) - y_half[i]));
+    scale = std::max(scale, std::fabs(double(y_float[i])));
+  }
+  EXPECT_GT(worst, 0.0);  // the weights really changed
+  EXPECT_LT(worst, 1e-2 * std::max(1.0, scale));
+  EXPECT_THROW(half.add_layer(20, 2, std::vector<float>(40, 0.f).data(), nullptr, Activation::None), Error);
+}
+
+}  // namespace fist

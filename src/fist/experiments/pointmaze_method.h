@@ -40,6 +40,8 @@ class PointMazeMethodContext {
   // The contrastive distance pretrained on the data, and fine-tuned with demo pairs.
   virtual const TrainingResult& pretrained_distance() = 0;
   virtual const TrainingResult& finetuned_distance() = 0;
+  // The settings of the shared skill pretraining, for methods that pretrain on other data.
+  virtual SkillTrainingConfig skill_pretraining_config() const = 0;
   // The settings of the shared fine-tuning stages (this seed), for methods that fine-tune otherwise.
   virtual SkillTrainingConfig skill_finetune_config() const = 0;
   virtual DistanceTrainingConfig distance_finetune_config() const = 0;

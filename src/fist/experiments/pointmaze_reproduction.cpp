@@ -173,6 +173,7 @@ class RegionContext final : public PointMazeMethodContext {
   const PointMazeReproductionOptions& options() const override { return o_; }
   uint64_t seed() const override { return seed_; }
 
+  SkillTrainingConfig skill_pretraining_config() const override { return skills_; }
   SkillTrainingConfig skill_finetune_config() const override {
     SkillTrainingConfig tune = skills_;
     tune.batch_size = 128;

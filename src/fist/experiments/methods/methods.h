@@ -18,6 +18,7 @@ PointMazeMethod fist_one_shot_method();     // fist.cpp: a single demo
 PointMazeMethod spirl_method();             // spirl.cpp: SPiRL's prior p(z | s_t)
 PointMazeMethod spirl_closest_method();     // spirl.cpp: p(z | nearest demo state)
 PointMazeMethod spirl_h_steps_method();     // spirl.cpp: p(z | demo state H after it)
+PointMazeMethod fist_noisy_data_method();   // noisy_data.cpp: skills from far noisier data
 PointMazeMethod bc_method();                // bc.cpp: BC+FT
 PointMazeMethod goal_bc_method();           // bc.cpp: Goal-BC with FIST's look-up
 

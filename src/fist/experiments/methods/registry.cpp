@@ -19,6 +19,7 @@ const std::vector<PointMazeMethod>& pointmaze_methods() {
       fist_reselect_method(5),
       fist_reselect_method(10),
       fist_one_shot_method(),
+      fist_noisy_data_method(),
   };
   return methods;
 }
