@@ -68,6 +68,10 @@ PointMazeMethod fist_no_pretrain_method() {
           [](PointMazeMethodContext& c, int64_t max_batch) {
             SkillTrainingConfig skills = c.skill_finetune_config();  // 50 epochs over the demos' windows
             skills.model = SkillModelConfig::maze(c.demos().observation_dim(), c.demos().action_dim());
+            // From scratch at batch 128, RAdam's first steps (plain momentum steps before its variance
+            // estimate is trusted) blew the inverse model's NLL up to NaN by step 5; Adam's normalised
+            // steps train it (300 steps on the Left demos: inverse NLL 13.9 with Adam, 35.1 with RAdam).
+            skills.optimizer = "adam";
             const TrainingResult s = c.stage("skills on the demos alone", [&] {
               return train_skills(c.demos(), skills, c.stage_dir("skills_demos_only", to_json(skills)));
             });
