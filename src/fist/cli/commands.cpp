@@ -40,6 +40,7 @@ int run(int argc, char** argv) {
       {"finetune", "fine-tune a pretrained skill model on demonstrations", finetune_command},
       {"evaluate", "evaluate a trained agent with the paper's protocol", evaluate_command},
       {"reproduce", "reproduce the paper's experiments end to end", reproduce_command},
+      {"report", "the results page of a reproduction (markdown and a bar chart)", report_command},
       {"version", "print the version", version_command},
   };
   try {

@@ -14,6 +14,7 @@ int train_command(const Argv& argv);
 int finetune_command(const Argv& argv);
 int reproduce_command(const Argv& argv);
 int evaluate_command(const Argv& argv);
+int report_command(const Argv& argv);
 
 // Runs `fist argv...`; returns the process exit code. Errors are printed, never thrown.
 int run(int argc, char** argv);

@@ -6,6 +6,7 @@
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
+#include "fist/experiments/pointmaze_report.h"
 #include "fist/experiments/pointmaze_reproduction.h"
 
 namespace fist::cli {
@@ -29,7 +30,7 @@ int pointmaze_command(const Argv& argv) {
       .option("threads", "1", "torch threads for training")
       .option("finetune", "all", "fine-tune all parameters (the paper) or only the inverse model (inverse)")
       .option("methods", "fist", "comma-separated methods, or all: " + method_names())
-      .option("seeds", "1", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
+      .option("seeds", "3", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
       .flag("quiet", "no progress lines");
   if (!args.parse(argv)) return 0;
   std::vector<std::string> regions;
@@ -62,7 +63,35 @@ int pointmaze_command(const Argv& argv) {
   return 0;
 }
 
+int pointmaze_report_command(const Argv& argv) {
+  Args args("fist report pointmaze [--work-dir DIR] [--budget quick|paper] [--out-dir DIR]",
+            "Builds the results page of `fist reproduce pointmaze` from the result.json of every region found under "
+            "<work-dir>/<budget>/: results.md (every method beside the paper's numbers, the paper's claims checked) "
+            "and results.png (normalised score per region and method, as the paper's figure 4).");
+  args.option("work-dir", "runs/pointmaze", "the --work-dir of fist reproduce pointmaze")
+      .option("budget", "quick", "the budget whose results to report")
+      .option("out-dir", "", "where results.md and results.png go (default <work-dir>/<budget>)")
+      .option("starts", "demos", "the starts the bar chart shows: demos or random");
+  if (!args.parse(argv)) return 0;
+  const PointMazeBudget budget = pointmaze_budget(args.str("budget"));
+  const std::string dir = args.str("work-dir") + "/" + budget.name;
+  const std::string out = args.str("out-dir").empty() ? dir : args.str("out-dir");
+  if (args.str("starts") != "demos" && args.str("starts") != "random")
+    throw Error("--starts must be demos or random, got '" + args.str("starts") + "'");
+  const auto results = read_pointmaze_results(dir);
+  std::filesystem::create_directories(out);
+  render_pointmaze_report_png(results, args.str("starts") == "demos", out + "/results.png");
+  const std::string md = pointmaze_report_markdown(results, budget, "results.png");
+  write_text_atomically(out + "/results.md", md);
+  std::printf("%s\nwritten to %s/results.md and %s/results.png\n", md.c_str(), out.c_str(), out.c_str());
+  return 0;
+}
+
 }  // namespace
+
+int report_command(const Argv& argv) {
+  return dispatch("fist report", {{"pointmaze", "the PointMaze results page", pointmaze_report_command}}, argv);
+}
 
 int reproduce_command(const Argv& argv) {
   return dispatch("fist reproduce", {{"pointmaze", "the paper's PointMaze experiment (Table 4)", pointmaze_command}},

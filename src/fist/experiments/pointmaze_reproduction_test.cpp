@@ -76,3 +76,35 @@ TEST(PointMazeMethods, ListsParseAndUnknownNamesFail) {
 }
 
 }  // namespace fist
+
+#include "fist/experiments/pointmaze_report.h"
+
+namespace fist {
+
+// The results page is built from the result.json files alone: a smoke run, then the report.
+TEST(PointMazeReport, PageAndChartComeFromTheResultFiles) {
+  PointMazeReproductionOptions o;
+  o.region = "left";
+  o.budget = pointmaze_budget("smoke");
+  o.work_dir = testing::TempDir() + "/repro_report";
+  o.progress = false;
+  o.methods = {"fist", "spirl", "bc"};
+  std::filesystem::remove_all(o.work_dir);
+  EXPECT_THROW(read_pointmaze_results(o.work_dir), std::exception);  // nothing there yet
+  const auto run = reproduce_pointmaze_region(o);
+  const auto read = read_pointmaze_results(o.work_dir);
+  ASSERT_EQ(read.size(), 1u);
+  ASSERT_EQ(read[0].methods.size(), 3u);
+  EXPECT_EQ(read[0].methods[1].method, "spirl");
+  EXPECT_EQ(read[0].methods[2].length_demo.mean, run.methods[2].length_demo.mean);
+  const std::string md = pointmaze_report_markdown(read, o.budget, "results.png");
+  EXPECT_NE(md.find("| left | bc | 1 |"), std::string::npos);
+  EXPECT_NE(md.find("FIST"), std::string::npos);
+  EXPECT_NE(md.find("ahead of bc"), std::string::npos);  // the paper's claim is checked either way
+  const std::string png = o.work_dir + "/results.png";
+  render_pointmaze_report_png(read, true, png);
+  EXPECT_GT(std::filesystem::file_size(png), 1000u);
+  std::filesystem::remove_all(o.work_dir);
+}
+
+}  // namespace fist
