@@ -37,6 +37,7 @@ int pointmaze_command(const Argv& argv) {
       .option("horizon", "10", "look-ahead H along the demo")
       .option("reselect", "1", "env steps between skill re-selections (k)")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
+      .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the waypoint oracle (no action noise) instead of a FIST agent")
       .flag("quiet", "no progress line");
   if (!args.parse(argv)) return 0;
@@ -66,6 +67,7 @@ int pointmaze_command(const Argv& argv) {
     o.horizon = args.integer("horizon");
     o.reselect_every = static_cast<int>(args.integer("reselect"));
     o.sample_z = !args.is_set("mean-z");
+    o.half_precision_weights = args.is_set("half-weights");
     o.max_batch = batch;
     const std::string lookup = args.str("lookup");
     if (lookup != "learned" && lookup != "euclidean")
