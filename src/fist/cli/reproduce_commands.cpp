@@ -71,14 +71,20 @@ int pointmaze_report_command(const Argv& argv) {
   args.option("work-dir", "runs/pointmaze", "the --work-dir of fist reproduce pointmaze")
       .option("budget", "quick", "the budget whose results to report")
       .option("out-dir", "", "where results.md and results.png go (default <work-dir>/<budget>)")
-      .option("starts", "demos", "the starts the bar chart shows: demos or random");
+      .option("starts", "demos", "the starts the bar chart shows: demos or random")
+      .option("regions", "", "comma-separated regions to report (default: every region with a result.json)");
   if (!args.parse(argv)) return 0;
   const PointMazeBudget budget = pointmaze_budget(args.str("budget"));
   const std::string dir = args.str("work-dir") + "/" + budget.name;
   const std::string out = args.str("out-dir").empty() ? dir : args.str("out-dir");
   if (args.str("starts") != "demos" && args.str("starts") != "random")
     throw Error("--starts must be demos or random, got '" + args.str("starts") + "'");
-  const auto results = read_pointmaze_results(dir);
+  std::vector<std::string> regions;
+  for (size_t b = 0, e; b < args.str("regions").size(); b = e + 1) {
+    e = std::min(args.str("regions").find(',', b), args.str("regions").size());
+    regions.push_back(args.str("regions").substr(b, e - b));
+  }
+  const auto results = read_pointmaze_results(dir, regions);
   std::filesystem::create_directories(out);
   render_pointmaze_report_png(results, args.str("starts") == "demos", out + "/results.png");
   const std::string md = pointmaze_report_markdown(results, budget, "results.png");

@@ -37,11 +37,16 @@ const MethodResult* find_method(const PointMazeRegionResult& r, const std::strin
 
 }  // namespace
 
-std::vector<PointMazeRegionResult> read_pointmaze_results(const std::string& budget_dir) {
+std::vector<PointMazeRegionResult> read_pointmaze_results(const std::string& budget_dir,
+                                                          const std::vector<std::string>& regions) {
   std::vector<PointMazeRegionResult> results;
-  for (const auto& region : maze_region_names()) {
+  for (const auto& region : regions.empty() ? maze_region_names() : regions) {
+    maze_region(region);  // checks the name
     const std::string path = budget_dir + "/" + region + "/result.json";
-    if (!std::filesystem::exists(path)) continue;
+    if (!std::filesystem::exists(path)) {
+      if (regions.empty()) continue;
+      throw Error(path + ": not found (run fist reproduce pointmaze --region " + region + " first)");
+    }
     try {
       const auto j = nlohmann::json::parse(read_text_file(path));
       if (!j.contains("methods"))
