@@ -56,7 +56,8 @@ int pointmaze_command(const Argv& argv) {
     results.push_back(reproduce_pointmaze_region(o));
   }
   const std::string md = pointmaze_results_markdown(results, o.budget);
-  const std::string path = o.work_dir + "/results_" + args.str("region") + ".md";
+  const std::string path = o.work_dir + "/results_" + args.str("region") +
+                           (o.finetune == "all" ? "" : "_finetune-" + o.finetune) + ".md";
   write_text_atomically(path, md);
   std::printf("%s\nwritten to %s (per-region details: result.json and <method>/seed<k>/eval*.json|csv, rollouts*.png in %s/<region>/)\n",
               md.c_str(), path.c_str(), o.work_dir.c_str());
@@ -72,11 +73,16 @@ int pointmaze_report_command(const Argv& argv) {
       .option("budget", "quick", "the budget whose results to report")
       .option("out-dir", "", "where results.md and results.png go (default <work-dir>/<budget>)")
       .option("starts", "demos", "the starts the bar chart shows: demos or random")
-      .option("regions", "", "comma-separated regions to report (default: every region with a result.json)");
+      .option("regions", "", "comma-separated regions to report (default: every region with a result.json)")
+      .option("finetune", "all", "which runs to report: those of --finetune all (the paper) or inverse");
   if (!args.parse(argv)) return 0;
   const PointMazeBudget budget = pointmaze_budget(args.str("budget"));
   const std::string dir = args.str("work-dir") + "/" + budget.name;
-  const std::string out = args.str("out-dir").empty() ? dir : args.str("out-dir");
+  const std::string finetune = args.str("finetune");
+  if (finetune != "all" && finetune != "inverse")
+    throw Error("--finetune must be all or inverse, got '" + finetune + "'");
+  const std::string out =
+      args.str("out-dir").empty() ? pointmaze_results_dir(dir, finetune) : args.str("out-dir");
   if (args.str("starts") != "demos" && args.str("starts") != "random")
     throw Error("--starts must be demos or random, got '" + args.str("starts") + "'");
   std::vector<std::string> regions;
@@ -84,7 +90,7 @@ int pointmaze_report_command(const Argv& argv) {
     e = std::min(args.str("regions").find(',', b), args.str("regions").size());
     regions.push_back(args.str("regions").substr(b, e - b));
   }
-  const auto results = read_pointmaze_results(dir, regions);
+  const auto results = read_pointmaze_results(dir, regions, finetune);
   std::filesystem::create_directories(out);
   render_pointmaze_report_png(results, args.str("starts") == "demos", out + "/results.png");
   const std::string md = pointmaze_report_markdown(results, budget, "results.png");

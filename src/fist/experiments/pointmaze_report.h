@@ -10,11 +10,13 @@
 
 namespace fist {
 
-// Reads <budget_dir>/<region>/result.json for each region that has one (left, right, bottom order).
+// Reads the result.json of each region that has one (left, right, bottom order) under
+// <budget_dir>/<region>/ (pointmaze_results_dir for the fine-tuning mode `finetune`).
 // Throws fist::Error naming the file when one is unreadable or lacks the per-method results.
 // `regions` empty: every region; otherwise only those (each must have its file).
 std::vector<PointMazeRegionResult> read_pointmaze_results(const std::string& budget_dir,
-                                                          const std::vector<std::string>& regions = {});
+                                                          const std::vector<std::string>& regions = {},
+                                                          const std::string& finetune = "all");
 
 // The page's markdown; `png_name` is the picture's file name as the page links it.
 std::string pointmaze_report_markdown(const std::vector<PointMazeRegionResult>& results, const PointMazeBudget& budget,

@@ -139,6 +139,59 @@ AcrossSeeds across_seeds(const std::vector<EvaluationSummary>& runs, double Eval
   return a;
 }
 
+nlohmann::json spread_json(const AcrossSeeds& a) { return nlohmann::json{{"mean", a.mean}, {"std", a.std}}; }
+
+nlohmann::json method_json(const MethodResult& m, const std::string& description) {
+  nlohmann::json per_seed = nlohmann::json::array();
+  for (size_t k = 0; k < m.seeds.size(); ++k)
+    per_seed.push_back({{"seed", m.seeds[k]}, {"random_starts", summary_json(m.random_starts[k])},
+                        {"demo_starts", summary_json(m.demo_starts[k])}});
+  return {{"description", description},
+          {"seeds", per_seed},
+          {"across_seeds",
+           {{"random_starts", {{"mean_length", spread_json(m.length_random)}, {"success_rate", spread_json(m.success_random)}}},
+            {"demo_starts", {{"mean_length", spread_json(m.length_demo)}, {"success_rate", spread_json(m.success_demo)}}}}}};
+}
+
+EvaluationSummary summary_from(const nlohmann::json& j) {
+  EvaluationSummary s;
+  s.mean_length = j.at("mean_length").get<double>();
+  s.length_stderr = j.at("length_stderr").get<double>();
+  s.success_rate = j.at("success_rate").get<double>();
+  s.success_std = j.at("success_std").get<double>();
+  s.episodes = j.at("episodes").get<int>();
+  return s;
+}
+
+AcrossSeeds spread_from(const nlohmann::json& j) { return {j.at("mean").get<double>(), j.at("std").get<double>()}; }
+
+MethodResult method_from_json(const std::string& name, const nlohmann::json& m) {
+  MethodResult mr;
+  mr.method = name;
+  for (const auto& s : m.at("seeds")) {
+    mr.seeds.push_back(s.at("seed").get<uint64_t>());
+    mr.random_starts.push_back(summary_from(s.at("random_starts")));
+    mr.demo_starts.push_back(summary_from(s.at("demo_starts")));
+  }
+  if (mr.seeds.empty()) throw Error("method '" + name + "' has no seed");
+  const auto& a = m.at("across_seeds");
+  mr.length_random = spread_from(a.at("random_starts").at("mean_length"));
+  mr.success_random = spread_from(a.at("random_starts").at("success_rate"));
+  mr.length_demo = spread_from(a.at("demo_starts").at("mean_length"));
+  mr.success_demo = spread_from(a.at("demo_starts").at("success_rate"));
+  return mr;
+}
+
+// Registry order (JSON objects do not keep one), then any names this build does not know.
+std::vector<std::string> ordered_method_names(const nlohmann::json& methods) {
+  std::vector<std::string> names;
+  for (const auto& m : pointmaze_methods())
+    if (methods.contains(m.name)) names.push_back(m.name);
+  for (const auto& [name, _] : methods.items())
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+  return names;
+}
+
 // The shared stages of one region, trained on first use.
 class RegionContext final : public PointMazeMethodContext {
  public:
@@ -247,6 +300,39 @@ class RegionContext final : public PointMazeMethodContext {
 
 }  // namespace
 
+std::string pointmaze_results_dir(const std::string& region_dir, const std::string& finetune) {
+  return finetune == "all" ? region_dir : region_dir + "/finetune-" + finetune;
+}
+
+PointMazeRegionResult read_pointmaze_result(const std::string& path) {
+  try {
+    const auto j = nlohmann::json::parse(read_text_file(path));
+    if (!j.contains("methods"))
+      throw Error("it has no per-method results (written by an older fist: rerun fist reproduce pointmaze)");
+    PointMazeRegionResult r;
+    r.region = j.at("region").get<std::string>();
+    r.directory = fs::path(path).parent_path().string();
+    r.budget = j.at("budget").get<std::string>();
+    r.finetune = j.value("finetune", "all");
+    r.seed = j.at("seed").get<uint64_t>();
+    r.fist = summary_from(j.at("fist"));
+    r.fist_demo_starts = summary_from(j.at("fist_demo_starts"));
+    r.oracle = summary_from(j.at("oracle"));
+    r.oracle_demo_starts = summary_from(j.at("oracle_demo_starts"));
+    r.wall_seconds = j.at("wall_seconds").get<double>();
+    const auto& methods = j.at("methods");
+    for (const auto& name : ordered_method_names(methods)) r.methods.push_back(method_from_json(name, methods.at(name)));
+    if (r.methods.empty()) throw Error("it lists no method");
+    for (const auto& s : j.at("stages"))
+      r.stages.push_back({s.at("stage").get<std::string>(), s.at("seconds").get<double>(), s.at("cached").get<bool>()});
+    return r;
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": not a result.json of fist reproduce pointmaze: " + e.what());
+  } catch (const Error& e) {
+    throw Error(path + ": " + e.what());
+  }
+}
+
 PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   if (o.methods.empty()) throw Error("reproduce pointmaze: no method to run");
@@ -257,9 +343,14 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
   const MazeLayout large = MazeLayout::builtin("large");
   const std::string dir = o.work_dir + "/" + o.region;
   fs::create_directories(dir);
+  const std::string results_dir = pointmaze_results_dir(dir, o.finetune);
+  fs::create_directories(results_dir);
   PointMazeRegionResult result;
   result.region = o.region;
-  result.directory = dir;
+  result.directory = results_dir;
+  result.budget = o.budget.name;
+  result.finetune = o.finetune;
+  result.seed = o.seed;
   auto stage = [&](const std::string& name, const std::function<bool()>& run) {
     const auto t0 = std::chrono::steady_clock::now();
     if (o.progress) std::fprintf(stderr, "== %s: %s\n", o.region.c_str(), name.c_str());
@@ -316,7 +407,7 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
       const uint64_t seed = o.seed + static_cast<uint64_t>(k);
       context.set_seed(seed);
       auto policy = method.make(context, max_batch);
-      const std::string out = dir + "/" + name + "/seed" + std::to_string(seed);
+      const std::string out = results_dir + "/" + name + "/seed" + std::to_string(seed);
       fs::create_directories(out);
       MazeEvaluation random_eval, demo_eval;
       stage("evaluation: " + name + " seed " + std::to_string(seed), [&] {
@@ -347,32 +438,40 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
     mr.success_demo = across_seeds(mr.demo_starts, &EvaluationSummary::success_rate);
     result.methods.push_back(mr);
   }
-  result.fist = result.methods.front().random_starts.front();
-  result.fist_demo_starts = result.methods.front().demo_starts.front();
-
   // 3. The waypoint oracle from the same starts, for scale.
   OraclePolicy oracle(large, target, max_batch);
   const auto oracle_eval = evaluate_maze(large, oracle, ec);
-  write_evaluation(oracle_eval, dir + "/eval_oracle.json", dir + "/eval_oracle.csv");
+  write_evaluation(oracle_eval, results_dir + "/eval_oracle.json", results_dir + "/eval_oracle.csv");
   result.oracle = oracle_eval.summary;
   result.oracle_demo_starts = evaluate_maze(large, oracle, dc).summary;
+
+  // 4. result.json: this run's methods, plus those of an earlier run of the same setting that this
+  //    run did not redo.
+  nlohmann::json methods = nlohmann::json::object();
+  for (const auto& m : result.methods) methods[m.method] = method_json(m, pointmaze_method(m.method).description);
+  const std::string result_path = results_dir + "/result.json";
+  if (fs::exists(result_path)) {
+    try {
+      const auto previous = nlohmann::json::parse(read_text_file(result_path));
+      if (previous.value("budget", "") == o.budget.name && previous.value("seed", uint64_t{0}) == o.seed &&
+          previous.value("finetune", "all") == o.finetune && previous.contains("methods")) {
+        for (const auto& [name, entry] : previous.at("methods").items())
+          if (!methods.contains(name)) methods[name] = entry;
+      } else if (o.progress) {
+        std::fprintf(stderr, "%s: written by a run of other settings; its methods are replaced\n", result_path.c_str());
+      }
+    } catch (const nlohmann::json::exception& e) {
+      if (o.progress) std::fprintf(stderr, "%s: unreadable (%s); its methods are replaced\n", result_path.c_str(), e.what());
+    }
+  }
+  result.methods.clear();
+  for (const auto& name : ordered_method_names(methods)) result.methods.push_back(method_from_json(name, methods.at(name)));
+  result.fist = result.methods.front().random_starts.front();
+  result.fist_demo_starts = result.methods.front().demo_starts.front();
   result.wall_seconds = seconds_since(t_start);
 
   nlohmann::json stages = nlohmann::json::array();
   for (const auto& s : result.stages) stages.push_back({{"stage", s.stage}, {"seconds", s.seconds}, {"cached", s.cached}});
-  nlohmann::json methods = nlohmann::json::object();
-  for (const auto& m : result.methods) {
-    nlohmann::json per_seed = nlohmann::json::array();
-    for (size_t k = 0; k < m.seeds.size(); ++k)
-      per_seed.push_back({{"seed", m.seeds[k]}, {"random_starts", summary_json(m.random_starts[k])},
-                          {"demo_starts", summary_json(m.demo_starts[k])}});
-    auto spread = [](const AcrossSeeds& a) { return nlohmann::json{{"mean", a.mean}, {"std", a.std}}; };
-    methods[m.method] = {{"description", pointmaze_method(m.method).description},
-                         {"seeds", per_seed},
-                         {"across_seeds",
-                          {{"random_starts", {{"mean_length", spread(m.length_random)}, {"success_rate", spread(m.success_random)}}},
-                           {"demo_starts", {{"mean_length", spread(m.length_demo)}, {"success_rate", spread(m.success_demo)}}}}}};
-  }
   const nlohmann::json j = {{"region", o.region},
                             {"budget", o.budget.name},
                             {"seed", o.seed},
@@ -385,7 +484,7 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
                             {"methods", methods},
                             {"stages", stages},
                             {"wall_seconds", result.wall_seconds}};
-  write_text_atomically(dir + "/result.json", j.dump(2) + "\n");
+  write_text_atomically(result_path, j.dump(2) + "\n");
   return result;
 }
 

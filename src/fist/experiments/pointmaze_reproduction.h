@@ -63,10 +63,24 @@ struct PointMazeRegionResult {
   EvaluationSummary oracle, oracle_demo_starts;  // the waypoint oracle from the same starts
   std::vector<StageTiming> stages;
   double wall_seconds = 0;
-  std::string directory;
+  std::string directory;  // where result.json and <method>/seed<k>/ are
+  std::string budget, finetune = "all";
+  uint64_t seed = 0;
 };
 
+// Where a region's results go: <region_dir> when every parameter is fine-tuned (the paper), and
+// <region_dir>/finetune-<mode> otherwise, so the two settings keep separate results beside the
+// stages they share.
+std::string pointmaze_results_dir(const std::string& region_dir, const std::string& finetune);
+
+// Runs the methods of `options` on one region and writes <results dir>/result.json. Methods of an
+// earlier run in the same directory (same budget, seed and fine-tuning) that this run does not
+// redo are kept, so adding one method to a finished comparison runs only that method.
 PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOptions& options);
+
+// Reads one result.json written by reproduce_pointmaze_region; methods in registry order, then
+// names this build does not know. Throws fist::Error naming the file when it is not one.
+PointMazeRegionResult read_pointmaze_result(const std::string& path);
 
 // A markdown table of our numbers beside the paper's (Table 4), with the oracle's length for scale.
 // With several methods, a second table lists every method (mean +- std across seeds).

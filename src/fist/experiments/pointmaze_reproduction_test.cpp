@@ -65,6 +65,43 @@ TEST(PointMazeReproduction, EveryMethodTrainsAndActs) {
   std::filesystem::remove_all(o.work_dir);
 }
 
+// Adding a method to a finished comparison runs only that method and keeps the others' results;
+// fine-tuning only the priors writes its results apart from the paper setting's.
+TEST(PointMazeReproduction, LaterRunsAddMethodsAndFinetuneModesKeepApart) {
+  PointMazeReproductionOptions o;
+  o.region = "left";
+  o.budget = pointmaze_budget("smoke");
+  o.work_dir = testing::TempDir() + "/repro_merge";
+  o.progress = false;
+  std::filesystem::remove_all(o.work_dir);
+  o.methods = {"fist"};
+  const auto first = reproduce_pointmaze_region(o);
+  o.methods = {"spirl"};
+  const auto second = reproduce_pointmaze_region(o);
+  ASSERT_EQ(second.methods.size(), 2u);
+  EXPECT_EQ(second.methods[0].method, "fist");  // registry order, kept from the first run
+  EXPECT_EQ(second.methods[0].length_random.mean, first.methods[0].length_random.mean);
+  EXPECT_EQ(second.methods[1].method, "spirl");
+  EXPECT_EQ(read_pointmaze_result(second.directory + "/result.json").methods.size(), 2u);
+
+  o.finetune = "inverse";
+  o.methods = {"fist"};
+  const auto inverse = reproduce_pointmaze_region(o);
+  EXPECT_EQ(inverse.directory, first.directory + "/finetune-inverse");
+  ASSERT_EQ(inverse.methods.size(), 1u);
+  EXPECT_TRUE(std::filesystem::exists(inverse.directory + "/fist/seed0/eval.json"));
+  for (const auto& s : inverse.stages)  // the data and the pretrained models are shared
+    if (s.stage == "skill pretraining" || s.stage == "offline data") EXPECT_TRUE(s.cached) << s.stage;
+  EXPECT_EQ(read_pointmaze_result(first.directory + "/result.json").methods.size(), 2u);
+
+  o.finetune = "all";
+  o.seed = 1;  // other data: the earlier methods' results no longer hold
+  const auto reseeded = reproduce_pointmaze_region(o);
+  EXPECT_EQ(reseeded.methods.size(), 1u);
+  EXPECT_THROW(read_pointmaze_result(o.work_dir + "/nowhere/result.json"), std::exception);
+  std::filesystem::remove_all(o.work_dir);
+}
+
 TEST(PointMazeMethods, ListsParseAndUnknownNamesFail) {
   EXPECT_EQ(parse_method_list("all").size(), pointmaze_methods().size());
   EXPECT_EQ(parse_method_list("spirl,fist,spirl"), (std::vector<std::string>{"spirl", "fist"}));
