@@ -81,17 +81,8 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
     config.steps = static_cast<int64_t>(
         std::ceil(config.epochs * static_cast<double>(sampler.window_count()) / static_cast<double>(config.batch_size)));
 
-  Json resolved = Json::parse(to_json(config));
-  Json inputs;
-  inputs["data_rows"] = data.size();
-  inputs["data_fingerprint"] = dataset_fingerprint(data);
-  if (finetuning) {
-    inputs["init_model"] = init_model;
-    inputs["init_model_fingerprint"] = file_fingerprint(init_model);
-  }
-  resolved["inputs"] = inputs;
   const RunPaths paths(out_dir);
-  const RunStart start = prepare_run_directory(paths, resolved.dump(2) + "\n");
+  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, Json::object());
   if (start == RunStart::Cached) return cached_training_result(paths);
 
   seed_torch(config.seed);

@@ -89,23 +89,15 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
   }
   const int64_t data_rows = config.batch_size - demo_rows;
 
-  Json resolved = Json::parse(to_json(config));
   Json inputs;
-  inputs["data_rows"] = data.size();
   inputs["data_episodes"] = episodes.size();
-  inputs["data_fingerprint"] = dataset_fingerprint(data);
   if (demos) {
     inputs["demo_rows"] = demos->size();
     inputs["demo_fingerprint"] = dataset_fingerprint(*demos);
     inputs["demo_pairs_per_batch"] = demo_rows;
   }
-  if (finetuning) {
-    inputs["init_model"] = init_model;
-    inputs["init_model_fingerprint"] = file_fingerprint(init_model);
-  }
-  resolved["inputs"] = inputs;
   const RunPaths paths(out_dir);
-  const RunStart start = prepare_run_directory(paths, resolved.dump(2) + "\n");
+  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs);
   if (start == RunStart::Cached) return cached_training_result(paths);
 
   seed_torch(config.seed);

@@ -17,6 +17,7 @@
 #include "fist/models/radam.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/checkpoint.h"
+#include "fist/training/training_loop.h"
 #include "fist/training/window_sampler.h"
 
 namespace fist {
@@ -170,20 +171,12 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   }
 
   // config.json: the resolved config plus what identifies the inputs.
-  Json resolved = Json::parse(to_json(config));
   Json inputs;
-  inputs["data_rows"] = data.size();
   inputs["data_episodes"] = episodes.size();
-  inputs["data_fingerprint"] = dataset_fingerprint(data);
   inputs["train_windows"] = sampler.window_count();
   if (validation_sampler) inputs["validation_windows"] = validation_sampler->window_count();
-  if (finetuning) {
-    inputs["init_model"] = init_model;
-    inputs["init_model_fingerprint"] = file_fingerprint(init_model);
-  }
-  resolved["inputs"] = inputs;
   const RunPaths paths(out_dir);
-  const RunStart start = prepare_run_directory(paths, resolved.dump(2) + "\n");
+  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs);
   if (start == RunStart::Cached) return cached_training_result(paths);
 
   // Model and optimiser, seeded.
@@ -212,34 +205,25 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   set_modes(model, frozen_body);
 
   Rng rng(derive_seed(config.seed, 1));
-  LoopBookkeeping book;
-  if (start == RunStart::Resume) {
-    TrainerState state = load_checkpoint(paths.checkpoint, *model, *optimizer);
-    rng.set_state(state.rng);
-    set_torch_cpu_rng_state(state.torch_rng);
-    book = LoopBookkeeping::from_json(state.extra_json, state.step, paths.checkpoint);
-    if (book.step > config.steps)
-      throw Error(paths.checkpoint + ": checkpoint is at step " + std::to_string(book.step) + ", beyond the run's " +
-                  std::to_string(config.steps) + " steps");
-  }
-  JsonlLog log(paths.log, start == RunStart::Resume ? book.step : -1);
   const auto validation = validation_sampler ? validation_batches(*validation_sampler, config.batch_size)
                                              : std::vector<SkillBatch>{};
-
-  const std::string what = "train skills (" + out_dir + ")";
-  LoopTimer timer(book, config.steps, config.batch_size, finetuning ? "finetune skills" : "train skills", config.progress);
-  auto save = [&](int64_t step) {
-    if (!all_finite(*model))
-      throw Error(what + ": parameters became non-finite by step " + std::to_string(step) +
-                  "; training stopped (the last checkpoint written before it is kept)");
-    TrainerState state;
-    state.step = step;
-    state.rng = rng.state();
-    state.extra_json = book.to_json(timer.elapsed());
-    save_checkpoint(paths.checkpoint, *model, *optimizer, state);
-  };
-
-  for (int64_t step = book.step + 1; step <= config.steps; ++step) {
+  TrainingLoopSpec spec;
+  spec.what = "train skills (" + out_dir + ")";
+  spec.label = finetuning ? "finetune skills" : "train skills";
+  spec.steps = config.steps;
+  spec.batch_size = config.batch_size;
+  spec.log_every = config.log_every;
+  spec.checkpoint_every = config.checkpoint_every;
+  spec.progress = config.progress;
+  spec.stop_after_step = hooks.stop_after_step;
+  if (validation_sampler) {
+    spec.validate_every = config.validate_every;
+    spec.validate = [&] {
+      const auto values = validate(model, validation, frozen_body);
+      return LoopValues(values.begin(), values.end());
+    };
+  }
+  const auto outcome = run_training_loop(paths, start, spec, *model, *optimizer, rng, [&](int64_t step) {
     const SkillBatch batch = sample_skill_batch(sampler, rng, config.batch_size);
     SkillLosses losses = model->loss(batch);
     if (step == hooks.nan_at_step) {
@@ -247,41 +231,15 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
       losses.total = losses.total + losses.rec;
     }
     const auto values = losses.values();
-    check_finite_losses(values, step, what);
+    check_finite_losses(values, step, spec.what);
     clear_gradients(trainable);
     losses.total.backward();
     optimizer->step();
+    return values;
+  });
+  if (!outcome.finished) return outcome.result;
 
-    book.accumulate(values);
-    const bool last = step == config.steps;
-    if (step % config.log_every == 0 || last) {
-      Json line;
-      line["step"] = step;
-      for (const auto& [k, v] : book.finish_interval()) line[k] = v;
-      line["windows_per_second"] = timer.windows_per_second(step);
-      line["lr"] = optimizer->param_groups()[0].options().get_lr();
-      line["elapsed"] = timer.elapsed();
-      log.write(line.dump());
-    }
-    if (validation_sampler && (step % config.validate_every == 0 || last)) {
-      book.last_validation = validate(model, validation, frozen_body);
-      Json line;
-      line["kind"] = "validation";
-      line["step"] = step;
-      for (const auto& [k, v] : book.last_validation) line[k] = v;
-      line["elapsed"] = timer.elapsed();
-      log.write(line.dump());
-    }
-    book.step = step;
-    if (step % config.checkpoint_every == 0 || last) save(step);
-    timer.tick(step, book);
-    if (step == hooks.stop_after_step && !last) {
-      return training_result_at(step, timer, book);
-    }
-  }
-  timer.finish(book);
-
-  TrainingResult result = training_result_at(config.steps, timer, book);
+  TrainingResult result = outcome.result;
   result.model_path = paths.model;
   save_model_file(paths.model, kModelKind, to_json(config.model), info_json(config, config.steps, init_model).dump(),
                   *model);

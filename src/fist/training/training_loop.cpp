@@ -6,6 +6,21 @@
 
 namespace fist {
 
+RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved_config_json, const Dataset& data,
+                              const std::string& init_model, const nlohmann::ordered_json& extra_inputs) {
+  nlohmann::ordered_json resolved = nlohmann::ordered_json::parse(resolved_config_json);
+  nlohmann::ordered_json inputs;
+  inputs["data_rows"] = data.size();
+  inputs["data_fingerprint"] = dataset_fingerprint(data);
+  for (const auto& [key, value] : extra_inputs.items()) inputs[key] = value;
+  if (!init_model.empty()) {
+    inputs["init_model"] = init_model;
+    inputs["init_model_fingerprint"] = file_fingerprint(init_model);
+  }
+  resolved["inputs"] = inputs;
+  return prepare_run_directory(paths, resolved.dump(2) + "\n");
+}
+
 TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, const TrainingLoopSpec& spec,
                                       torch::nn::Module& model, torch::optim::Optimizer& optimizer, Rng& rng,
                                       const TrainingStep& step_fn) {
@@ -32,6 +47,17 @@ TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, con
       for (const auto& [k, v] : book.finish_interval()) line[k] = v;
       line["windows_per_second"] = timer.windows_per_second(step);
       line["lr"] = optimizer.param_groups()[0].options().get_lr();
+      line["elapsed"] = timer.elapsed();
+      log.write(line.dump());
+    }
+    if (spec.validate && ((spec.validate_every > 0 && step % spec.validate_every == 0) || last)) {
+      const LoopValues values = spec.validate();
+      nlohmann::ordered_json line;
+      line["kind"] = "validation";
+      line["step"] = step;
+      book.last_validation.clear();
+      for (const auto& [k, v] : values) book.last_validation[k] = v;
+      for (const auto& [k, v] : book.last_validation) line[k] = v;
       line["elapsed"] = timer.elapsed();
       log.write(line.dump());
     }

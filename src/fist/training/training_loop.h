@@ -1,8 +1,10 @@
 #pragma once
-// The optimisation loop every trainer shares once its run directory, model, optimiser and sampler
-// exist: resume from checkpoint.pt, one caller-defined step at a time, log.jsonl lines every
-// log_every steps, atomic checkpoints every checkpoint_every steps and at the end, the progress
-// line, the non-finite-parameter check and the test hook that stops a run as a kill would.
+// What every trainer shares: the run directory's config.json (the resolved config and what
+// identifies its inputs), and the optimisation loop once model, optimiser and sampler exist:
+// resume from checkpoint.pt, one caller-defined step at a time, log.jsonl lines every log_every
+// steps, an optional validation pass, atomic checkpoints every checkpoint_every steps and at the
+// end, the progress line, the non-finite-parameter check and the test hook that stops a run as a
+// kill would.
 #include <torch/torch.h>
 
 #include <cstdint>
@@ -11,11 +13,22 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "fist/common/rng.h"
 #include "fist/training/checkpoint.h"
 #include "fist/training/skill_trainer.h"  // TrainingHooks
 
 namespace fist {
+
+// Writes config.json (unless the directory holds a run: then it must have the same settings) as
+// `resolved_config_json` plus "inputs": the data's rows and fingerprint, the model a fine-tuning
+// run starts from (`init_model`, empty when training from scratch) and its fingerprint, and the
+// trainer's own `extra_inputs` entries. Returns how the run starts (prepare_run_directory).
+RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved_config_json, const Dataset& data,
+                              const std::string& init_model, const nlohmann::ordered_json& extra_inputs);
+
+using LoopValues = std::vector<std::pair<std::string, double>>;
 
 struct TrainingLoopSpec {
   std::string what;              // names the run in errors: "train distance (DIR)"
@@ -24,11 +37,15 @@ struct TrainingLoopSpec {
   int64_t steps = 0, batch_size = 0, log_every = 50, checkpoint_every = 500;
   bool progress = true;
   int64_t stop_after_step = 0;   // TrainingHooks::stop_after_step
+  // Optional held-out pass, every validate_every steps and at the end: its values are logged as a
+  // {"kind": "validation"} line and kept as the run's last validation metrics.
+  int64_t validate_every = 0;
+  std::function<LoopValues()> validate;
 };
 
 // One optimiser step: sample, forward, check the loss terms (check_finite_losses), backward,
 // update; returns the step's logged values, in order.
-using TrainingStep = std::function<std::vector<std::pair<std::string, double>>(int64_t step)>;
+using TrainingStep = std::function<LoopValues(int64_t step)>;
 
 struct TrainingLoopOutcome {
   TrainingResult result;  // steps done, wall time, final metrics (model_path left empty)
