@@ -96,15 +96,9 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
   RAdam optimizer(trainable, RAdamOptions(config.learning_rate));
   Rng rng(derive_seed(config.seed, 1));
 
-  TrainingLoopSpec spec;
-  spec.what = "train action policy (" + out_dir + ")";
-  spec.label = finetuning ? "finetune policy" : "train policy";
-  spec.steps = config.steps;
-  spec.batch_size = config.batch_size;
-  spec.log_every = config.log_every;
-  spec.checkpoint_every = config.checkpoint_every;
-  spec.progress = config.progress;
-  spec.stop_after_step = hooks.stop_after_step;
+  TrainingLoopSpec spec =
+      training_loop_spec(config, "train action policy (" + out_dir + ")",
+                         finetuning ? "finetune policy" : "train policy", hooks);
   const int64_t S = data.observation_dim(), A = data.action_dim(), H = config.horizon, B = config.batch_size;
   std::vector<float> windows_s(static_cast<size_t>(B * sampler.state_floats()));
   std::vector<float> windows_a(static_cast<size_t>(B * sampler.action_floats()));
@@ -125,23 +119,15 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
     auto loss = model->nll(states, goals, actions);
     if (step == hooks.nan_at_step) loss = loss * std::numeric_limits<double>::quiet_NaN();
     std::vector<std::pair<std::string, double>> values = {{"nll", loss.item<double>()}};
-    check_finite_losses(values, step, spec.what);
-    clear_gradients(trainable);
-    loss.backward();
-    optimizer.step();
-    return values;
+    return apply_step(values, step, spec, loss, trainable, optimizer);
   });
   if (!outcome.finished) return outcome.result;
 
-  TrainingResult result = outcome.result;
-  result.model_path = paths.model;
   Json info;
   info["horizon"] = config.horizon;
   info["steps"] = config.steps;
   if (finetuning) info["init_model"] = init_model;
-  save_model_file(paths.model, kModelKind, to_json(config.model), info.dump(), *model);
-  write_text_atomically(paths.result, to_json(result));
-  return result;
+  return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model), info.dump(), *model);
 }
 
 }  // namespace fist

@@ -111,16 +111,10 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
   torch::optim::Adam optimizer(trainable, torch::optim::AdamOptions(config.learning_rate));
 
   Rng rng(derive_seed(config.seed, 1));
-  TrainingLoopSpec spec;
-  spec.what = "train distance (" + out_dir + ")";
-  spec.label = finetuning ? "finetune distance" : "train distance";
+  TrainingLoopSpec spec =
+      training_loop_spec(config, "train distance (" + out_dir + ")",
+                         finetuning ? "finetune distance" : "train distance", hooks);
   spec.unit = "pairs";
-  spec.steps = config.steps;
-  spec.batch_size = config.batch_size;
-  spec.log_every = config.log_every;
-  spec.checkpoint_every = config.checkpoint_every;
-  spec.progress = config.progress;
-  spec.stop_after_step = hooks.stop_after_step;
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   const int64_t state_dim = config.model.state_dim;
   const auto labels = labels_for(config.batch_size);
@@ -139,24 +133,16 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
     if (step == hooks.nan_at_step) loss = loss * std::numeric_limits<double>::quiet_NaN();
     const double top1 = logits.detach().argmax(1).eq(labels).to(torch::kFloat64).mean().item<double>();
     std::vector<std::pair<std::string, double>> values = {{"infonce", loss.item<double>()}, {"top1", top1}};
-    check_finite_losses(values, step, spec.what);
-    clear_gradients(trainable);
-    loss.backward();
-    optimizer.step();
-    return values;
+    return apply_step(values, step, spec, loss, trainable, optimizer);
   });
   if (!outcome.finished) return outcome.result;
 
-  TrainingResult result = outcome.result;
-  result.model_path = paths.model;
   Json info;
   info["horizon"] = config.horizon;
   info["offset"] = positive_offset_name(config.offset);
   info["steps"] = config.steps;
   if (finetuning) info["init_model"] = init_model;
-  save_model_file(paths.model, kModelKind, to_json(config.model), info.dump(), *model);
-  write_text_atomically(paths.result, to_json(result));
-  return result;
+  return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model), info.dump(), *model);
 }
 
 }  // namespace fist

@@ -207,15 +207,9 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   Rng rng(derive_seed(config.seed, 1));
   const auto validation = validation_sampler ? validation_batches(*validation_sampler, config.batch_size)
                                              : std::vector<SkillBatch>{};
-  TrainingLoopSpec spec;
-  spec.what = "train skills (" + out_dir + ")";
-  spec.label = finetuning ? "finetune skills" : "train skills";
-  spec.steps = config.steps;
-  spec.batch_size = config.batch_size;
-  spec.log_every = config.log_every;
-  spec.checkpoint_every = config.checkpoint_every;
-  spec.progress = config.progress;
-  spec.stop_after_step = hooks.stop_after_step;
+  TrainingLoopSpec spec =
+      training_loop_spec(config, "train skills (" + out_dir + ")",
+                         finetuning ? "finetune skills" : "train skills", hooks);
   if (validation_sampler) {
     spec.validate_every = config.validate_every;
     spec.validate = [&] {
@@ -231,20 +225,12 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
       losses.total = losses.total + losses.rec;
     }
     const auto values = losses.values();
-    check_finite_losses(values, step, spec.what);
-    clear_gradients(trainable);
-    losses.total.backward();
-    optimizer->step();
-    return values;
+    return apply_step(values, step, spec, losses.total, trainable, *optimizer);
   });
   if (!outcome.finished) return outcome.result;
 
-  TrainingResult result = outcome.result;
-  result.model_path = paths.model;
-  save_model_file(paths.model, kModelKind, to_json(config.model), info_json(config, config.steps, init_model).dump(),
-                  *model);
-  write_text_atomically(paths.result, to_json(result));
-  return result;
+  return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model),
+                             info_json(config, config.steps, init_model).dump(), *model);
 }
 
 }  // namespace fist

@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 
 namespace fist {
@@ -19,6 +20,24 @@ RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved
   }
   resolved["inputs"] = inputs;
   return prepare_run_directory(paths, resolved.dump(2) + "\n");
+}
+
+LoopValues apply_step(LoopValues values, int64_t step, const TrainingLoopSpec& spec, const torch::Tensor& loss,
+                      const std::vector<torch::Tensor>& trainable, torch::optim::Optimizer& optimizer) {
+  check_finite_losses(values, step, spec.what);
+  clear_gradients(trainable);
+  loss.backward();
+  optimizer.step();
+  return values;
+}
+
+TrainingResult finish_training_run(const RunPaths& paths, TrainingResult result, const std::string& kind,
+                                   const std::string& model_config_json, const std::string& info_json,
+                                   torch::nn::Module& model) {
+  result.model_path = paths.model;
+  save_model_file(paths.model, kind, model_config_json, info_json, model);
+  write_text_atomically(paths.result, to_json(result));
+  return result;
 }
 
 TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, const TrainingLoopSpec& spec,

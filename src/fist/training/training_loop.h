@@ -43,6 +43,28 @@ struct TrainingLoopSpec {
   std::function<LoopValues()> validate;
 };
 
+// The spec of a trainer's run from its config (steps, batch_size, log_every, checkpoint_every,
+// progress: the fields every training config has) and the test hooks.
+template <class TrainingConfig>
+TrainingLoopSpec training_loop_spec(const TrainingConfig& config, std::string what, std::string label,
+                                    const TrainingHooks& hooks) {
+  TrainingLoopSpec spec;
+  spec.what = std::move(what);
+  spec.label = std::move(label);
+  spec.steps = config.steps;
+  spec.batch_size = config.batch_size;
+  spec.log_every = config.log_every;
+  spec.checkpoint_every = config.checkpoint_every;
+  spec.progress = config.progress;
+  spec.stop_after_step = hooks.stop_after_step;
+  return spec;
+}
+
+// The end of one step: stops on a non-finite loss term (check_finite_losses), then backward and
+// update of `trainable`. Returns `values` for the log.
+LoopValues apply_step(LoopValues values, int64_t step, const TrainingLoopSpec& spec, const torch::Tensor& loss,
+                      const std::vector<torch::Tensor>& trainable, torch::optim::Optimizer& optimizer);
+
 // One optimiser step: sample, forward, check the loss terms (check_finite_losses), backward,
 // update; returns the step's logged values, in order.
 using TrainingStep = std::function<LoopValues(int64_t step)>;
@@ -51,6 +73,12 @@ struct TrainingLoopOutcome {
   TrainingResult result;  // steps done, wall time, final metrics (model_path left empty)
   bool finished = false;  // false when stop_after_step ended the run early
 };
+
+// A finished run: model.pt (kind, the model's config and the run's info, both JSON) and
+// result.json. Returns the result with its model_path.
+TrainingResult finish_training_run(const RunPaths& paths, TrainingResult result, const std::string& kind,
+                                   const std::string& model_config_json, const std::string& info_json,
+                                   torch::nn::Module& model);
 
 // Runs the steps after the checkpoint (start == Resume) or from step 1 (Fresh) up to spec.steps.
 // `rng` is the sampler's generator: it is checkpointed and restored with the model and optimiser.
