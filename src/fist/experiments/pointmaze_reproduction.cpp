@@ -147,6 +147,7 @@ nlohmann::json method_json(const MethodResult& m, const std::string& description
     per_seed.push_back({{"seed", m.seeds[k]}, {"random_starts", summary_json(m.random_starts[k])},
                         {"demo_starts", summary_json(m.demo_starts[k])}});
   return {{"description", description},
+          {"seconds", m.seconds},
           {"seeds", per_seed},
           {"across_seeds",
            {{"random_starts", {{"mean_length", spread_json(m.length_random)}, {"success_rate", spread_json(m.success_random)}}},
@@ -174,6 +175,7 @@ MethodResult method_from_json(const std::string& name, const nlohmann::json& m) 
     mr.demo_starts.push_back(summary_from(s.at("demo_starts")));
   }
   if (mr.seeds.empty()) throw Error("method '" + name + "' has no seed");
+  mr.seconds = m.value("seconds", 0.0);
   const auto& a = m.at("across_seeds");
   mr.length_random = spread_from(a.at("random_starts").at("mean_length"));
   mr.success_random = spread_from(a.at("random_starts").at("success_rate"));
@@ -403,6 +405,7 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
     const PointMazeMethod& method = pointmaze_method(name);
     MethodResult mr;
     mr.method = name;
+    const auto t_method = std::chrono::steady_clock::now();
     for (int k = 0; k < o.seeds; ++k) {
       const uint64_t seed = o.seed + static_cast<uint64_t>(k);
       context.set_seed(seed);
@@ -432,6 +435,7 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
       mr.random_starts.push_back(random_eval.summary);
       mr.demo_starts.push_back(demo_eval.summary);
     }
+    mr.seconds = seconds_since(t_method);
     mr.length_random = across_seeds(mr.random_starts, &EvaluationSummary::mean_length);
     mr.success_random = across_seeds(mr.random_starts, &EvaluationSummary::success_rate);
     mr.length_demo = across_seeds(mr.demo_starts, &EvaluationSummary::mean_length);
@@ -491,7 +495,7 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
 std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>& results, const PointMazeBudget& budget) {
   const std::string first_method = results.empty() ? "fist" : results.front().methods.front().method;
   std::string md = "| region | starts | " + first_method + " length (ours) | FIST length (paper) | " + first_method +
-                   " success (ours) | FIST success (paper) | waypoint oracle length | wall time |\n"
+                   " success (ours) | FIST success (paper) | waypoint oracle length | wall time of the last run |\n"
                    "|---|---|---|---|---|---|---|---|\n";
   char line[512];
   for (const auto& r : results) {
@@ -519,26 +523,29 @@ std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>&
         "its 10 fixed starts from a per-region file; starting where the demos started is our reading of it); "
         "'random' starts are uniform free cells drawn from the seed, a harder test. Length: mean over runs +- "
         "standard error; success: mean +- standard deviation across runs (first seed). The waypoint oracle is the "
-        "data's controller without action noise, for scale.\n";
+        "data's controller without action noise, for scale. The wall time is that of the last `fist reproduce` "
+        "run of the region, cached stages taking no time.\n";
 
   bool several = false;
   for (const auto& r : results) several = several || r.methods.size() > 1 || r.methods.front().seeds.size() > 1;
   if (!several) return md;
   md += "\n### Every method (mean +- std across seeds)\n\n| region | method | seeds | length, demos' starts | success, "
-        "demos' starts | length, random starts | success, random starts | paper length | paper success |\n"
-        "|---|---|---|---|---|---|---|---|---|\n";
+        "demos' starts | length, random starts | success, random starts | paper length | paper success | time |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : results) {
     for (const auto& m : r.methods) {
       const auto paper = paper_method_row(r.region, m.method);
-      std::snprintf(line, sizeof line, "| %s | %s | %zu | %.1f +- %.1f | %.2f +- %.2f | %.1f +- %.1f | %.2f +- %.2f | %s | %s |\n",
+      std::snprintf(line, sizeof line,
+                    "| %s | %s | %zu | %.1f +- %.1f | %.2f +- %.2f | %.1f +- %.1f | %.2f +- %.2f | %s | %s | %.0f s |\n",
                     r.region.c_str(), m.method.c_str(), m.seeds.size(), m.length_demo.mean, m.length_demo.std,
                     m.success_demo.mean, m.success_demo.std, m.length_random.mean, m.length_random.std,
-                    m.success_random.mean, m.success_random.std, paper.first.c_str(), paper.second.c_str());
+                    m.success_random.mean, m.success_random.std, paper.first.c_str(), paper.second.c_str(), m.seconds);
       md += line;
     }
   }
   md += "\nPaper: Table 4 (FIST, SPiRL, BC+FT) and the oracle ablation (FIST (oracle) length); '-' where the paper "
-        "reports no PointMaze number for that method.\n";
+        "reports no PointMaze number for that method. Time: the wall time of the run that produced the method's "
+        "numbers (its own training and evaluation for every seed, and any shared stage it was the first to need).\n";
   return md;
 }
 

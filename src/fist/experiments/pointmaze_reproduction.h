@@ -53,6 +53,9 @@ struct MethodResult {
   std::vector<uint64_t> seeds;
   std::vector<EvaluationSummary> random_starts, demo_starts;  // per seed
   AcrossSeeds length_random, success_random, length_demo, success_demo;
+  // Wall time of the run that produced these results: the method's own training, evaluation, and
+  // any shared stage it was the first to need.
+  double seconds = 0;
 };
 
 struct PointMazeRegionResult {
