@@ -92,6 +92,29 @@ std::string pointmaze_report_markdown(const std::vector<PointMazeRegionResult>& 
         md += line;
       }
     }
+    // Episode lengths depend on the start states, and the paper's are not published: FIST's
+    // length over FIST (oracle)'s from the same starts compares the two without them.
+    const MethodResult* oracle = find_method(r, "fist-oracle");
+    if (oracle && oracle->length_demo.mean > 0) {
+      const double paper_oracle = left ? 236.00 : right ? 280.93 : 269.89;
+      const double ours = fist->length_demo.mean / oracle->length_demo.mean, theirs = paper[0].length / paper_oracle;
+      std::snprintf(line, sizeof line,
+                    "- %s: FIST takes %.2fx the steps of FIST (oracle) from the same starts (%.1f / %.1f); the "
+                    "paper's FIST %.2fx (%.2f / %.2f)%s\n",
+                    r.region.c_str(), ours, fist->length_demo.mean, oracle->length_demo.mean, theirs, paper[0].length,
+                    paper_oracle,
+                    ours <= theirs ? ": as close to the oracle as the paper's, or closer"
+                                   : ": further from the oracle than the paper's");
+      md += line;
+      if (std::fabs(oracle->length_demo.mean - paper_oracle) > 0.25 * paper_oracle) {
+        std::snprintf(line, sizeof line,
+                      "- %s: FIST (oracle) itself takes %.1f steps here against the paper's %.2f, so the paper's "
+                      "start states are %s the goal than ours and raw lengths do not compare\n",
+                      r.region.c_str(), oracle->length_demo.mean, paper_oracle,
+                      oracle->length_demo.mean > paper_oracle ? "closer to" : "further from");
+        md += line;
+      }
+    }
   }
   return md;
 }
