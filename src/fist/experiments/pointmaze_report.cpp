@@ -92,6 +92,17 @@ std::string pointmaze_report_markdown(const std::vector<PointMazeRegionResult>& 
         md += line;
       }
     }
+    // The limitation table: skills from very noisy data imitate, but with longer episodes.
+    const MethodResult* noisy = find_method(r, "fist-noisy-data");
+    if (noisy && r.region == "bottom") {
+      const bool longer = noisy->length_demo.mean > fist->length_demo.mean;
+      std::snprintf(line, sizeof line,
+                    "- %s: FIST on noisy skill data takes %.1f steps (success %.2f) against FIST's %.1f; the paper: "
+                    "621.02 (success 1.00) against 359.82%s\n",
+                    r.region.c_str(), noisy->length_demo.mean, noisy->success_demo.mean, fist->length_demo.mean,
+                    longer ? ", longer as the paper found" : ": not longer here, which disagrees with the paper");
+      md += line;
+    }
     // Episode lengths depend on the start states, and the paper's are not published: FIST's
     // length over FIST (oracle)'s from the same starts compares the two without them.
     const MethodResult* oracle = find_method(r, "fist-oracle");

@@ -117,6 +117,7 @@ std::pair<std::string, std::string> paper_method_row(const std::string& region, 
     std::snprintf(length, sizeof length, "%.2f", oracle_length[r]);
     return {length, "-"};
   }
+  if (method == "fist-noisy-data" && region == "bottom") return {"621.02 +- 69.87", "1.00 +- 0.00"};  // limitation table
   return {"-", "-"};
 }
 
@@ -544,8 +545,9 @@ std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>&
     }
   }
   md += "\nPaper: Table 4 (FIST, SPiRL, BC+FT) and the oracle ablation (FIST (oracle) length); '-' where the paper "
-        "reports no PointMaze number for that method. Time: the wall time of the run that produced the method's "
-        "numbers (its own training and evaluation for every seed, and any shared stage it was the first to need).\n";
+        "reports no PointMaze number for that method; the noisy-data number is the paper's limitation table "
+        "(Bottom). Time: the wall time of the run that produced the method's numbers (its own training and "
+        "evaluation for every seed, and any shared stage it was the first to need).\n";
   return md;
 }
 
