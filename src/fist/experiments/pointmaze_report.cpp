@@ -106,7 +106,7 @@ std::string pointmaze_report_markdown(const std::vector<PointMazeRegionResult>& 
     // Episode lengths depend on the start states, and the paper's are not published: FIST's
     // length over FIST (oracle)'s from the same starts compares the two without them.
     const MethodResult* oracle = find_method(r, "fist-oracle");
-    if (oracle && oracle->length_demo.mean > 0) {
+    if (oracle && oracle->success_demo.mean >= 0.5 && fist->success_demo.mean >= 0.5) {  // both mostly succeed
       const double paper_oracle = left ? 236.00 : right ? 280.93 : 269.89;
       const double ours = fist->length_demo.mean / oracle->length_demo.mean, theirs = paper[0].length / paper_oracle;
       std::snprintf(line, sizeof line,

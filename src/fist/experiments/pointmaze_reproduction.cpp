@@ -537,17 +537,19 @@ std::string pointmaze_results_markdown(const std::vector<PointMazeRegionResult>&
     for (const auto& m : r.methods) {
       const auto paper = paper_method_row(r.region, m.method);
       std::snprintf(line, sizeof line,
-                    "| %s | %s | %zu | %.1f +- %.1f | %.2f +- %.2f | %.1f +- %.1f | %.2f +- %.2f | %s | %s | %.0f s |\n",
+                    "| %s | %s | %zu | %.1f +- %.1f | %.2f +- %.2f | %.1f +- %.1f | %.2f +- %.2f | %s | %s | %s |\n",
                     r.region.c_str(), m.method.c_str(), m.seeds.size(), m.length_demo.mean, m.length_demo.std,
                     m.success_demo.mean, m.success_demo.std, m.length_random.mean, m.length_random.std,
-                    m.success_random.mean, m.success_random.std, paper.first.c_str(), paper.second.c_str(), m.seconds);
+                    m.success_random.mean, m.success_random.std, paper.first.c_str(), paper.second.c_str(),
+                    m.seconds > 0 ? (std::to_string(std::lround(m.seconds)) + " s").c_str() : "-");
       md += line;
     }
   }
   md += "\nPaper: Table 4 (FIST, SPiRL, BC+FT) and the oracle ablation (FIST (oracle) length); '-' where the paper "
         "reports no PointMaze number for that method; the noisy-data number is the paper's limitation table "
         "(Bottom). Time: the wall time of the run that produced the method's numbers (its own training and "
-        "evaluation for every seed, and any shared stage it was the first to need).\n";
+        "evaluation for every seed, and any shared stage it was the first to need); '-' where the result file "
+        "predates the field.\n";
   return md;
 }
 
