@@ -62,7 +62,7 @@ std::string pointmaze_report_markdown(const std::vector<PointMazeRegionResult>& 
   for (const auto& r : results) {
     const MethodResult* fist = find_method(r, "fist");
     if (!fist) continue;
-    for (const char* baseline : {"bc", "spirl"}) {
+    for (const char* baseline : {"bc", "spirl", "spirl-prior-ft"}) {
       const MethodResult* b = find_method(r, baseline);
       if (!b) continue;
       const bool ahead = fist->length_demo.mean < b->length_demo.mean && fist->success_demo.mean >= b->success_demo.mean;
@@ -79,6 +79,7 @@ std::string pointmaze_report_markdown(const std::vector<PointMazeRegionResult>& 
     const bool left = r.region == "left", right = r.region == "right";
     const Paper paper[] = {{"fist", left ? 363.87 : right ? 571.21 : 359.82, left ? 0.99 : right ? 0.91 : 1.0},
                            {"spirl", left ? 1966.7 : 2000.0, left ? 0.02 : 0.0},
+                           {"spirl-prior-ft", left ? 1966.7 : 2000.0, left ? 0.02 : 0.0},
                            {"bc", left ? 1089.76 : right ? 1918.99 : 1127.47, left ? 0.74 : right ? 0.07 : 0.87}};
     for (const auto& p : paper) {
       const MethodResult* m = find_method(r, p.method);

@@ -107,7 +107,7 @@ std::pair<std::string, std::string> paper_method_row(const std::string& region, 
   const double spirl[3][2] = {{1966.7, 0.02}, {2000, 0.0}, {2000, 0.0}};
   const double bc[3][2] = {{1089.76, 0.74}, {1918.99, 0.07}, {1127.47, 0.87}};
   const double oracle_length[3] = {236.00, 280.93, 269.89};
-  const double* row = method == "spirl" ? spirl[r] : method == "bc" ? bc[r] : nullptr;
+  const double* row = method == "spirl" || method == "spirl-prior-ft" ? spirl[r] : method == "bc" ? bc[r] : nullptr;
   if (row) {
     std::snprintf(length, sizeof length, "%.2f", row[0]);
     std::snprintf(success, sizeof success, "%.2f", row[1]);

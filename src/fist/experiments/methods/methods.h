@@ -16,6 +16,7 @@ PointMazeMethod fist_oracle_method();       // fist.cpp: waypoint-controller loo
 PointMazeMethod fist_reselect_method(int every);  // fist.cpp: z re-selected every k steps
 PointMazeMethod fist_one_shot_method();     // fist.cpp: a single demo
 PointMazeMethod spirl_method();             // spirl.cpp: SPiRL's prior p(z | s_t)
+PointMazeMethod spirl_prior_finetune_method();  // spirl.cpp: only the prior fine-tuned
 PointMazeMethod spirl_closest_method();     // spirl.cpp: p(z | nearest demo state)
 PointMazeMethod spirl_h_steps_method();     // spirl.cpp: p(z | demo state H after it)
 PointMazeMethod fist_noisy_data_method();   // noisy_data.cpp: skills from far noisier data

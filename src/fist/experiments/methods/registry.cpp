@@ -8,6 +8,7 @@ const std::vector<PointMazeMethod>& pointmaze_methods() {
   static const std::vector<PointMazeMethod> methods = {
       fist_method(),
       spirl_method(),
+      spirl_prior_finetune_method(),
       bc_method(),
       goal_bc_method(),
       fist_euclidean_method(),

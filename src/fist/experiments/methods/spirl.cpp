@@ -1,6 +1,7 @@
 // SPiRL adapted to imitation (paper section 4.1) and the look-up ablations of Table 6: the same
 // pretrained and fine-tuned skill model, with z from SPiRL's state prior p(z | s).
 #include "fist/experiments/methods/methods.h"
+#include "fist/training/skill_trainer.h"
 
 namespace fist {
 namespace {
@@ -20,6 +21,23 @@ PointMazeMethod spirl_variant(std::string name, std::string description, SkillSo
 
 PointMazeMethod spirl_method() {
   return spirl_variant("spirl", "SPiRL: fine-tuned skills, z ~ p(z | s_t) from the state prior", SkillSource::StatePrior);
+}
+PointMazeMethod spirl_prior_finetune_method() {
+  return {"spirl-prior-ft",
+          "SPiRL with only its prior p(z | s) fine-tuned on the demos (encoder and decoder as pretrained)",
+          [](PointMazeMethodContext& c, int64_t max_batch) {
+            SkillTrainingConfig tune = c.skill_finetune_config();
+            tune.finetune = "inverse";  // the priors only; the same stage as --finetune inverse
+            const std::string pre = c.pretrained_skills().model_path;
+            const TrainingResult f = c.stage("skill fine-tuning (priors only)", [&] {
+              return train_skills(c.demos(), tune, c.stage_dir("skills_finetuned", to_json(tune), pre), pre);
+            });
+            FistPolicyOptions o;
+            o.max_batch = max_batch;
+            o.source = SkillSource::StatePrior;
+            o.distance = LookupDistance::Euclidean;  // no look-up at all
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(f.model_path, "", c.demos(), o));
+          }};
 }
 PointMazeMethod spirl_closest_method() {
   return spirl_variant("spirl-closest", "SPiRL (closest): z ~ p(z | the nearest demo state)",
