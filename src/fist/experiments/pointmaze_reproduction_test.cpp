@@ -6,15 +6,25 @@
 
 namespace fist {
 
+namespace {
+
+// The smoke budget on one region in a fresh temporary work directory, without progress lines.
+PointMazeReproductionOptions smoke_options(const std::string& region, const std::string& dir_name) {
+  PointMazeReproductionOptions o;
+  o.region = region;
+  o.budget = pointmaze_budget("smoke");
+  o.work_dir = testing::TempDir() + "/" + dir_name;
+  o.progress = false;
+  std::filesystem::remove_all(o.work_dir);
+  return o;
+}
+
+}  // namespace
+
 // The whole pipeline on the "smoke" budget: every stage runs, writes its outputs, and a rerun with
 // the same settings finds every stage cached and reports the same evaluation.
 TEST(PointMazeReproduction, RunsEveryStageAndCachesThemOnRerun) {
-  PointMazeReproductionOptions o;
-  o.region = "bottom";
-  o.budget = pointmaze_budget("smoke");
-  o.work_dir = testing::TempDir() + "/repro_smoke";
-  o.progress = false;
-  std::filesystem::remove_all(o.work_dir);
+  PointMazeReproductionOptions o = smoke_options("bottom", "repro_smoke");
   const auto first = reproduce_pointmaze_region(o);
   ASSERT_EQ(first.stages.size(), 7u);
   for (const auto& s : first.stages) EXPECT_FALSE(s.cached) << s.stage;
@@ -37,14 +47,9 @@ TEST(PointMazeReproduction, RunsEveryStageAndCachesThemOnRerun) {
 // Every registered method trains what it needs and acts on the maze (smoke budget: the numbers mean
 // nothing), the shared stages run once for all of them, and two seeds give two evaluations each.
 TEST(PointMazeReproduction, EveryMethodTrainsAndActs) {
-  PointMazeReproductionOptions o;
-  o.region = "bottom";
-  o.budget = pointmaze_budget("smoke");
-  o.work_dir = testing::TempDir() + "/repro_methods";
-  o.progress = false;
+  PointMazeReproductionOptions o = smoke_options("bottom", "repro_methods");
   o.methods = parse_method_list("all");
   o.seeds = 2;
-  std::filesystem::remove_all(o.work_dir);
   const auto r = reproduce_pointmaze_region(o);
   ASSERT_EQ(r.methods.size(), pointmaze_methods().size());
   for (const auto& m : r.methods) {
@@ -68,12 +73,7 @@ TEST(PointMazeReproduction, EveryMethodTrainsAndActs) {
 // Adding a method to a finished comparison runs only that method and keeps the others' results;
 // fine-tuning only the priors writes its results apart from the paper setting's.
 TEST(PointMazeReproduction, LaterRunsAddMethodsAndFinetuneModesKeepApart) {
-  PointMazeReproductionOptions o;
-  o.region = "left";
-  o.budget = pointmaze_budget("smoke");
-  o.work_dir = testing::TempDir() + "/repro_merge";
-  o.progress = false;
-  std::filesystem::remove_all(o.work_dir);
+  PointMazeReproductionOptions o = smoke_options("left", "repro_merge");
   o.methods = {"fist"};
   const auto first = reproduce_pointmaze_region(o);
   o.methods = {"spirl"};
@@ -120,13 +120,8 @@ namespace fist {
 
 // The results page is built from the result.json files alone: a smoke run, then the report.
 TEST(PointMazeReport, PageAndChartComeFromTheResultFiles) {
-  PointMazeReproductionOptions o;
-  o.region = "left";
-  o.budget = pointmaze_budget("smoke");
-  o.work_dir = testing::TempDir() + "/repro_report";
-  o.progress = false;
+  PointMazeReproductionOptions o = smoke_options("left", "repro_report");
   o.methods = {"fist", "spirl", "bc"};
-  std::filesystem::remove_all(o.work_dir);
   EXPECT_THROW(read_pointmaze_results(o.work_dir), std::exception);  // nothing there yet
   const auto run = reproduce_pointmaze_region(o);
   const auto read = read_pointmaze_results(o.work_dir);
