@@ -34,11 +34,16 @@ std::vector<PointMazeRegionResult> read_pointmaze_results(const std::string& bud
     const std::string path = pointmaze_results_dir(budget_dir + "/" + region, finetune) + "/result.json";
     if (!std::filesystem::exists(path)) {
       if (regions.empty()) continue;
-      throw Error(path + ": not found (run fist reproduce pointmaze --region " + region + " first)");
+      throw Error(path + ": not found (run fist reproduce pointmaze --region " + region +
+                  (finetune == "all" ? std::string() : " --finetune " + finetune) + " first)");
     }
     results.push_back(read_pointmaze_result(path));
   }
-  if (results.empty()) throw Error(budget_dir + ": no <region>/result.json found (run fist reproduce pointmaze first)");
+  if (results.empty()) {
+    const std::string where = pointmaze_results_dir("<region>", finetune) + "/result.json";
+    throw Error(budget_dir + ": no " + where + " found (run fist reproduce pointmaze" +
+                (finetune == "all" ? std::string() : " --finetune " + finetune) + " first)");
+  }
   return results;
 }
 

@@ -456,17 +456,23 @@ PointMazeRegionResult reproduce_pointmaze_region(const PointMazeReproductionOpti
   for (const auto& m : result.methods) methods[m.method] = method_json(m, pointmaze_method(m.method).description);
   const std::string result_path = results_dir + "/result.json";
   if (fs::exists(result_path)) {
+    std::string why;  // why the earlier file's methods are not kept
     try {
       const auto previous = nlohmann::json::parse(read_text_file(result_path));
       if (previous.value("budget", "") == o.budget.name && previous.value("seed", uint64_t{0}) == o.seed &&
           previous.value("finetune", "all") == o.finetune && previous.contains("methods")) {
         for (const auto& [name, entry] : previous.at("methods").items())
           if (!methods.contains(name)) methods[name] = entry;
-      } else if (o.progress) {
-        std::fprintf(stderr, "%s: written by a run of other settings; its methods are replaced\n", result_path.c_str());
+      } else {
+        why = "written by a run of other settings (budget, seed or fine-tuning)";
       }
     } catch (const nlohmann::json::exception& e) {
-      if (o.progress) std::fprintf(stderr, "%s: unreadable (%s); its methods are replaced\n", result_path.c_str(), e.what());
+      why = std::string("unreadable (") + e.what() + ")";
+    }
+    if (!why.empty()) {  // set aside, not lost
+      const std::string aside = results_dir + "/result.replaced.json";
+      fs::rename(result_path, aside);
+      std::fprintf(stderr, "%s: %s; moved to %s\n", result_path.c_str(), why.c_str(), aside.c_str());
     }
   }
   result.methods.clear();

@@ -98,6 +98,7 @@ TEST(PointMazeReproduction, LaterRunsAddMethodsAndFinetuneModesKeepApart) {
   o.seed = 1;  // other data: the earlier methods' results no longer hold
   const auto reseeded = reproduce_pointmaze_region(o);
   EXPECT_EQ(reseeded.methods.size(), 1u);
+  EXPECT_EQ(read_pointmaze_result(first.directory + "/result.replaced.json").methods.size(), 2u);  // set aside
   EXPECT_THROW(read_pointmaze_result(o.work_dir + "/nowhere/result.json"), std::exception);
   std::filesystem::remove_all(o.work_dir);
 }
