@@ -10,7 +10,7 @@
 #include "fist/agents/export_networks.h"
 #include "fist/cli/args.h"
 #include "fist/common/atomic_file.h"
-#include "fist/envs/maze_data.h"
+#include "fist/tasks/pointmaze/maze_data.h"
 #include "fist/models/torch_setup.h"
 
 namespace fist::bench {

@@ -8,8 +8,8 @@
 #include "benchmarks.h"
 #include "fist/cli/args.h"
 #include "fist/common/atomic_file.h"
-#include "fist/envs/maze_data.h"
-#include "fist/envs/point_maze.h"
+#include "fist/tasks/pointmaze/maze_data.h"
+#include "fist/tasks/pointmaze/point_maze.h"
 
 namespace fist::bench {
 

@@ -1,6 +1,6 @@
 // `fist_bench train`: full skill-model training steps per second (sample a batch of windows from an
 // in-memory dataset through the window sampler, forward, loss, backward, optimiser step), for the
-// PointMaze and Kitchen shapes of issue 3. Reports training windows/s and where the time goes.
+// PointMaze and Kitchen shapes (docs/design.md, Skill model and losses). Reports training windows/s and where the time goes.
 #include <torch/torch.h>
 
 #include <chrono>
@@ -17,7 +17,7 @@
 #include "fist/common/error.h"
 #include "fist/common/rng.h"
 #include "fist/models/allocator.h"
-#include "fist/models/batches.h"
+#include "fist/training/batches.h"
 #include "fist/models/radam.h"
 #include "fist/models/skill_model.h"
 #include "fist/models/torch_setup.h"

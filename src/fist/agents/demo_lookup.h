@@ -1,5 +1,5 @@
 #pragma once
-// The non-parametric half of FIST (Algorithm 1; FACTS 3): every demo state pooled, the pooled state
+// The non-parametric half of FIST (Algorithm 1; docs/design.md, FIST policy): every demo state pooled, the pooled state
 // nearest to a query under the learned distance ||h(s) - h(s')||^2 or plain Euclidean distance,
 // and the state H steps later in the same demo (clamped to its last state). Shared by FIST, the
 // SPiRL look-up ablations and Goal-BC. Memory is allocated at construction; queries allocate nothing.

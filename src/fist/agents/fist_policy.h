@@ -1,5 +1,5 @@
 #pragma once
-// The semi-parametric FIST policy (paper Algorithm 1; FACTS 3). Every step: find the demo state
+// The semi-parametric FIST policy (paper Algorithm 1; docs/design.md, FIST policy). Every step: find the demo state
 // nearest to the current state (learned distance ||h(s) - h(s')||^2, or Euclidean), look H steps
 // ahead in that demo (clamped to its last state), draw a skill z ~ q_psi(z | s_t, target) (or take
 // its mean), and decode the action pi_theta(a | s_t, z). z is re-selected every k steps.

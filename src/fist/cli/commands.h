@@ -1,6 +1,7 @@
 #pragma once
 // The `fist` command table. Each command group lives in its own file (maze_commands.cpp,
 // dataset_commands.cpp, ...) and takes the arguments after its name.
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,7 @@ int run(int argc, char** argv);
 struct Subcommand {
   std::string name;
   std::string summary;
-  int (*handler)(const Argv&);
+  std::function<int(const Argv&)> handler;
 };
 int dispatch(const std::string& prefix, const std::vector<Subcommand>& subcommands, const Argv& argv);
 

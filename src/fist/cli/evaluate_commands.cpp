@@ -1,66 +1,77 @@
-// `fist evaluate pointmaze`: the paper's evaluation protocol for a trained FIST agent (or the
-// waypoint oracle), with any look-up, sampling and re-selection setting.
+// `fist evaluate <task>`: the task's evaluation protocol for a trained FIST agent (or the task's
+// reference policy, e.g. PointMaze's waypoint oracle), with any look-up, sampling and re-selection
+// setting, in the variant's scene or one the task's scene options change.
 #include <cstdio>
+#include <map>
 #include <memory>
 
 #include "fist/agents/export_networks.h"
-#include "fist/agents/oracle_policy.h"
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
-#include "fist/evaluation/maze_evaluation.h"
+#include "fist/evaluation/rollout.h"
+#include "fist/experiments/task.h"
+#include "fist/tasks/registry.h"
 #include "fist/training/distance_trainer.h"
 #include "fist/training/skill_trainer.h"
 
 namespace fist::cli {
 namespace {
 
-int pointmaze_command(const Argv& argv) {
-  Args args("fist evaluate pointmaze --demos FILE --out DIR (--skills MODEL | --oracle) [options]",
-            "Evaluates a policy on PointMaze as the paper does: fixed start states from a seed, each run several "
-            "times, cap 2000 steps; writes eval.json, eval.csv and rollouts.png to --out.");
+int evaluate_task(const Task& task, const Argv& argv) {
+  const std::string kind = task.variant_kind();
+  std::string protocols;
+  for (const auto& p : task.protocols()) protocols += (protocols.empty() ? "" : ", ") + p.name;
+  const Budget paper = task.budget("paper");
+  Args args("fist evaluate " + task.name() + " --demos FILE --out DIR (--skills MODEL | --oracle) [options]",
+            "Evaluates a policy on " + task.title() + " as the paper does: start states of a protocol, each run "
+            "several times, episodes capped; writes eval.json, eval.csv and rollouts.png to --out.");
   args.required("demos", "the demonstrations (HDF5) whose states the look-up pools")
       .required("out", "output directory")
       .option("skills", "", "fine-tuned skill model (model.pt from fist train skills / fist finetune)")
       .option("distance-model", "", "distance model (model.pt from fist train distance); needed for --lookup learned")
       .option("lookup", "learned", "learned (||h(s) - h(s')||^2) or euclidean")
-      .option("region", "left", "left, right or bottom: the target cell")
-      .option("target", "", "X,Y target instead of the region's")
-      .option("layout", "large", "maze the evaluation runs in")
-      .option("data-layout", "", "hatch the cells this layout walls off in the picture")
-      .option("starts", "10", "fixed start states drawn from --seed, or 'demos': the demos' first states")
-      .option("runs", "10", "runs of every start")
-      .option("max-steps", "2000", "episode cap")
+      .option(kind, task.variants().front(), "the " + kind + " whose scene the evaluation runs in");
+  for (const auto& o : task.scene_options()) args.option(o.name, "", o.help);
+  args.option("starts", std::to_string(paper.eval_starts),
+              "a number of start states drawn from --seed (protocol " + task.protocols().front().name +
+                  "), or a protocol: " + protocols)
+      .option("runs", std::to_string(paper.eval_runs), "runs of every start")
+      .option("max-steps", std::to_string(paper.max_steps), "episode cap")
       .option("seed", "0", "seed of the start states and of the policy's sampling")
       .option("horizon", "10", "look-ahead H along the demo")
       .option("reselect", "1", "env steps between skill re-selections (k)")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
       .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
-      .flag("oracle", "evaluate the waypoint oracle (no action noise) instead of a FIST agent")
+      .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
       .flag("quiet", "no progress line");
   if (!args.parse(argv)) return 0;
-  const auto layout = MazeLayout::resolve(args.str("layout"));
+  std::map<std::string, std::string> scene_options;
+  for (const auto& o : task.scene_options())
+    if (!args.str(o.name).empty()) scene_options[o.name] = args.str(o.name);
+  const EvaluationScene scene = task.scene(args.str(kind), scene_options);
   const Dataset demos = read_dataset(args.str("demos"));
-  MazeEvaluationConfig ec;
-  if (args.str("starts") == "demos")
-    ec.given_starts = demo_start_states(demos);
-  else
-    ec.starts = static_cast<int>(args.integer("starts"));
-  ec.runs = static_cast<int>(args.integer("runs"));
-  ec.max_steps = static_cast<int>(args.integer("max-steps"));
-  ec.seed = args.seed("seed");
-  if (args.given("target")) {
-    ec.target = args.point("target");
-  } else {
-    const auto& t = maze_region(args.str("region")).target;
-    ec.target = {double(t.row), double(t.col)};
+  std::string protocol = args.str("starts");
+  int count = 0;
+  if (!protocol.empty() && protocol.find_first_not_of("0123456789") == std::string::npos) {
+    count = static_cast<int>(args.integer("starts"));
+    if (count < 1) throw Error("--starts: at least 1 start state, got " + protocol);
+    protocol = task.protocols().front().name;
   }
-  const int64_t batch = int64_t(ec.given_starts.empty() ? ec.starts : ec.given_starts.size()) * ec.runs;
+  const auto starts = scene.starts(protocol, demos, count, args.seed("seed"));
+  RolloutConfig rc;
+  rc.runs = static_cast<int>(args.integer("runs"));
+  rc.max_steps = static_cast<int>(args.integer("max-steps"));
+  rc.seed = args.seed("seed");
+  const int64_t batch = static_cast<int64_t>(starts.size()) * rc.runs;
   std::unique_ptr<BatchPolicy> policy;
+  std::string who = "FIST";
   if (args.is_set("oracle")) {
-    policy = std::make_unique<OraclePolicy>(layout, ec.target, batch);
+    if (!scene.reference) throw Error(task.title() + " has no reference policy for --oracle");
+    policy = scene.reference(batch);
+    who = scene.reference_name;
   } else {
     if (args.str("skills").empty()) throw Error("give --skills MODEL (or --oracle)");
     FistPolicyOptions o;
@@ -82,28 +93,33 @@ int pointmaze_command(const Argv& argv) {
     policy = std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
                                           split_episodes(demos), o);
   }
+  const auto metrics = task.metrics();
   Progress progress("evaluate", batch, "episodes", !args.is_set("quiet"));
-  const MazeEvaluation ev = evaluate_maze(layout, *policy, ec, &progress);
+  const Rollouts ev = run_rollouts(scene.environment, scene.scorer, metrics, *policy, starts, rc, &progress);
   progress.finish();
   const std::string dir = args.str("out");
-  write_evaluation(ev, dir + "/eval.json", dir + "/eval.csv");
-  std::unique_ptr<MazeLayout> data_layout;
-  if (!args.str("data-layout").empty()) data_layout = std::make_unique<MazeLayout>(MazeLayout::resolve(args.str("data-layout")));
-  char title[160];
-  std::snprintf(title, sizeof title, "%s: success %.2f, mean length %.1f", args.is_set("oracle") ? "waypoint oracle" : "FIST",
-                ev.summary.success_rate, ev.summary.mean_length);
-  render_rollouts_png(layout, data_layout.get(), demos, ev, title, dir + "/rollouts.png");
-  std::printf("mean length %.2f +- %.2f, success %.2f +- %.2f over %d episodes (%.0f env steps/s); written to %s\n",
-              ev.summary.mean_length, ev.summary.length_stderr, ev.summary.success_rate, ev.summary.success_std,
-              ev.summary.episodes, ev.wall_seconds > 0 ? ev.env_steps / ev.wall_seconds : 0.0, dir.c_str());
+  write_rollouts(ev, metrics, dir + "/eval.json", dir + "/eval.csv");
+  scene.render(demos, ev, who + " on " + task.title() + " " + args.str(kind), dir + "/rollouts.png");
+  std::string line;
+  char part[128];
+  for (size_t m = 0; m < metrics.size(); ++m) {
+    std::snprintf(part, sizeof part, "%s%s %.2f +- %.2f", m ? ", " : "", metrics[m].label.c_str(),
+                  ev.summary.metrics[m].mean, ev.summary.metrics[m].spread);
+    line += part;
+  }
+  std::printf("%s over %d episodes (%.0f env steps/s); written to %s\n", line.c_str(), ev.summary.episodes,
+              ev.wall_seconds > 0 ? ev.env_steps / ev.wall_seconds : 0.0, dir.c_str());
   return 0;
 }
 
 }  // namespace
 
 int evaluate_command(const Argv& argv) {
-  return dispatch("fist evaluate", {{"pointmaze", "evaluate a FIST agent or the oracle on PointMaze", pointmaze_command}},
-                  argv);
+  std::vector<Subcommand> commands;
+  for (const Task* t : tasks())
+    commands.push_back({t->name(), "evaluate a FIST agent or the reference policy on " + t->title(),
+                        [t](const Argv& a) { return evaluate_task(*t, a); }});
+  return dispatch("fist evaluate", commands, argv);
 }
 
 }  // namespace fist::cli

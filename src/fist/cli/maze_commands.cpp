@@ -9,8 +9,8 @@
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
-#include "fist/envs/maze_data.h"
-#include "fist/evaluation/maze_plot.h"
+#include "fist/tasks/pointmaze/maze_data.h"
+#include "fist/tasks/pointmaze/maze_plot.h"
 
 namespace fist::cli {
 namespace {

@@ -238,7 +238,7 @@ int finetune_command(const Argv& argv) {
   if (fs::exists(pretrain_config))
     c = skill_training_config_from_json(read_text_file(pretrain_config.string()), pretrain_config.string(), c);
   c.progress = true;  // the pretraining run's --quiet is not this run's
-  // Fine-tuning defaults (FACTS 1): 50 epochs over the demo windows, batch 128, no validation.
+  // Fine-tuning defaults (docs/design.md, Fine-tuning): 50 epochs over the demo windows, batch 128, no validation.
   c.batch_size = 128;
   c.epochs = 50;
   c.validation_fraction = 0.0;

@@ -1,9 +1,8 @@
 #pragma once
-// The small interface every environment implements (PointMaze now; the ant and the kitchen
-// later), in the style of MuJoCo MPC's task interface: plain arrays in and out, no allocation
-// per step, so a policy can run inside a control loop.
-#include <cstdint>
-#include <string>
+// The physics of a task, as the generic rollout drives it (in the style of MuJoCo MPC's task
+// interface): sizes, reset to a given start, step, observation, and the full simulator state.
+// Plain arrays in and out, no allocation per step, so a policy can run inside a control loop.
+// What counts as success, reward or a finished episode is the task's episode scorer, not this.
 #include <vector>
 
 namespace fist {
@@ -12,19 +11,17 @@ class Environment {
  public:
   virtual ~Environment() = default;
 
-  virtual std::string name() const = 0;
   virtual int observation_size() const = 0;  // PointMaze 4, AntMaze 29, Kitchen 60
   virtual int action_size() const = 0;
+  // The length of a start state (the task's own layout, e.g. PointMaze (x, y, vx, vy)).
+  virtual int start_size() const = 0;
 
-  // Seeds the environment's own random stream, then resets to a random start state.
-  virtual void reset(uint64_t seed) = 0;
-  // Applies `action` (action_size() values; clipped to the valid range) for one control step and
-  // returns the reward.
-  virtual double step(const double* action) = 0;
+  // Puts the system in `start` (start_size() values), at rest otherwise.
+  virtual void reset_to(const double* start) = 0;
+  // Applies `action` (action_size() values; clipped to the valid range) for one control step.
+  virtual void step(const double* action) = 0;
   // Writes the current observation (observation_size() values).
   virtual void observation(double* out) const = 0;
-  // Whether the task is accomplished in the current state.
-  virtual bool success() const = 0;
 
   // The complete simulator state, enough to continue exactly from here.
   virtual std::vector<double> state() const = 0;

@@ -1,5 +1,5 @@
 #pragma once
-// The MLP form shared by the skill decoder, inverse skill model and skill prior (FACTS 1):
+// The MLP form shared by the skill decoder, inverse skill model and skill prior (docs/design.md, Skill model and losses):
 //   Linear(in, hidden) + LeakyReLU,
 //   `blocks` x [Linear(hidden, hidden, no bias) + BatchNorm1d(hidden) + LeakyReLU],
 //   Linear(hidden, out).

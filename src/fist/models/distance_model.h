@@ -1,5 +1,5 @@
 #pragma once
-// The contrastive distance of FIST (appendix A.1; FACTS 2): an encoder h(s) trained with InfoNCE
+// The contrastive distance of FIST (appendix A.1; docs/design.md, Contrastive distance): an encoder h(s) trained with InfoNCE
 // through a bilinear score h(s)^T W h(s+), then d(s, s') = ||h(s) - h(s')||^2 at evaluation (W unused).
 #include <torch/torch.h>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The FIST skill model (paper section 3.2, appendix A; FACTS 1): an LSTM skill encoder
+// The FIST skill model (paper section 3.2, appendix A; docs/design.md, Skill model and losses): an LSTM skill encoder
 // q_phi(z | window), a state-conditioned skill decoder pi_theta(a | s, z), the inverse skill dynamics
 // model q_psi(z | s_t, s_t+H), and optionally the state-only skill prior p(z | s_t) of the SPiRL
 // baseline. Every width and depth is a setting; the defaults are the authors' maze shapes.

@@ -1,5 +1,5 @@
 #pragma once
-// Training of FIST's contrastive distance (appendix A.1; FACTS 2): InfoNCE over (s_t, s_t+k)
+// Training of FIST's contrastive distance (appendix A.1; docs/design.md, Contrastive distance): InfoNCE over (s_t, s_t+k)
 // pairs with the batch's other positives as negatives, Adam; then fine-tuning with a fraction of
 // each batch drawn from the demos. Same run-directory contract as train_skills (skill_trainer.h):
 // config.json, log.jsonl (step, infonce, top1, windows_per_second, lr, elapsed), checkpoint.pt,

@@ -13,7 +13,7 @@
 #include "fist/common/progress.h"
 #include "fist/common/rng.h"
 #include "fist/models/allocator.h"
-#include "fist/models/batches.h"
+#include "fist/training/batches.h"
 #include "fist/models/radam.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/checkpoint.h"

@@ -1,5 +1,5 @@
 #pragma once
-// Pretraining and fine-tuning of the FIST skill model (issue 3 items 4-5; FACTS 1): windows from
+// Pretraining and fine-tuning of the FIST skill model (docs/design.md, Skill model and losses; Fine-tuning): windows from
 // the offline data (or a few demos), the full loss L = rec + beta KL + prior term, RAdam or Adam,
 // a JSONL log, periodic atomic checkpoints and bit-exact resume on one thread.
 //

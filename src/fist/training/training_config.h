@@ -50,7 +50,7 @@ struct DistanceTrainingConfig {
   int64_t steps = 5000;
   double learning_rate = 1e-3;        // Adam
   uint64_t seed = 0;
-  double demo_fraction = 0.5;         // when demos are given: this fraction of each batch are demo pairs (FACTS 2)
+  double demo_fraction = 0.5;         // when demos are given: this fraction of each batch are demo pairs (docs/design.md, Contrastive distance)
   int64_t checkpoint_every = 500, log_every = 50;
   int threads = 1;
   bool progress = true;

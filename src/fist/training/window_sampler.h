@@ -1,9 +1,9 @@
 #pragma once
-// Sampling of training windows from an offline dataset (FACTS 1): a window starting at row t holds
+// Sampling of training windows from an offline dataset (docs/design.md, Skill model and losses): a window starting at row t holds
 // the H+1 states s_t..s_t+H and the H actions a_t..a_t+H-1, all inside one episode, so an episode
 // of L rows offers the starts 0..L-H-1. Batches are written into caller-provided float32 buffers
 // (row-major [B, H+1, S] and [B, H, A]) so that this header stays free of torch; see
-// fist/models/batches.h for the tensor conveniences.
+// fist/training/batches.h for the tensor conveniences.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -76,7 +76,7 @@ struct EpisodeSplit {
 EpisodeSplit split_for_validation(const std::vector<Episode>& episodes, double fraction, uint64_t seed,
                                   int64_t piece_rows = 2000);
 
-// Pairs for the contrastive distance (FACTS 2): an anchor s_t and a positive s_t+k from the same
+// Pairs for the contrastive distance (docs/design.md, Contrastive distance): an anchor s_t and a positive s_t+k from the same
 // episode, k = H or uniform in 1..H ("reachable"). Anchors are the window starts of horizon H, so
 // s_t+H always exists; the sampling mode is the window sampler's.
 enum class PositiveOffset { Horizon, UniformUpToHorizon };

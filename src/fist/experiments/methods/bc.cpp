@@ -4,21 +4,20 @@
 #include "fist/agents/action_agent.h"
 #include "fist/agents/export_networks.h"
 #include "fist/experiments/methods/methods.h"
-#include "fist/experiments/pointmaze_reproduction.h"
 #include "fist/training/action_policy_trainer.h"
 #include "fist/training/distance_trainer.h"
 
 namespace fist {
 namespace {
 
-PointMazeMethod action_method(std::string name, std::string description, bool goal_conditioned) {
+Method action_method(std::string name, std::string description, bool goal_conditioned) {
   const std::string kind = goal_conditioned ? "goal_bc" : "bc";
-  return {std::move(name), std::move(description), [goal_conditioned, kind](PointMazeMethodContext& c, int64_t max_batch) {
+  return {std::move(name), std::move(description), [goal_conditioned, kind](MethodContext& c, int64_t max_batch) {
             const SkillTrainingConfig skills = c.skill_finetune_config();
             ActionTrainingConfig pre;
             pre.model.goal_conditioned = goal_conditioned;
-            pre.steps = c.pretrained_skills().steps;
-            pre.seed = c.options().seed;
+            pre.steps = c.skill_pretraining_config().steps;  // the skill pretraining budget; reading it trains nothing
+            pre.seed = c.base_seed();
             pre.threads = skills.threads;
             pre.progress = skills.progress;
             const TrainingResult p = c.stage(kind + " pretraining", [&] {
@@ -48,10 +47,10 @@ PointMazeMethod action_method(std::string name, std::string description, bool go
 
 }  // namespace
 
-PointMazeMethod bc_method() {
+Method bc_method() {
   return action_method("bc", "BC+FT: a Gaussian policy pi(a | s) trained on the data, fine-tuned on the demos", false);
 }
-PointMazeMethod goal_bc_method() {
+Method goal_bc_method() {
   return action_method("goal-bc", "Goal-BC: q(a_t | s_t, s_t+H) on atomic actions, driven by FIST's look-up", true);
 }
 

@@ -1,8 +1,6 @@
 // FIST and its ablations (paper Table 4; section 4.3; appendix C).
 #include "fist/agents/export_networks.h"
-#include "fist/agents/oracle_target_policy.h"
 #include "fist/experiments/methods/methods.h"
-#include "fist/experiments/pointmaze_reproduction.h"
 #include "fist/training/distance_trainer.h"
 #include "fist/training/skill_trainer.h"
 
@@ -26,9 +24,9 @@ FistPolicyOptions batch_options(int64_t max_batch) {
 }
 
 // The fine-tuned skills and distance with `adjust` applied to the paper's settings.
-PointMazeMethod fist_variant(std::string name, std::string description,
+Method fist_variant(std::string name, std::string description,
                              std::function<void(FistPolicyOptions&)> adjust) {
-  return {std::move(name), std::move(description), [adjust](PointMazeMethodContext& c, int64_t max_batch) {
+  return {std::move(name), std::move(description), [adjust](MethodContext& c, int64_t max_batch) {
             FistPolicyOptions o = batch_options(max_batch);
             adjust(o);
             const std::string distance =
@@ -39,33 +37,33 @@ PointMazeMethod fist_variant(std::string name, std::string description,
 
 }  // namespace
 
-PointMazeMethod fist_method() {
+Method fist_method() {
   return fist_variant("fist", "FIST: fine-tuned skills, learned distance look-up, z sampled every step",
                       [](FistPolicyOptions&) {});
 }
 
-PointMazeMethod fist_euclidean_method() {
+Method fist_euclidean_method() {
   return fist_variant("fist-euclidean", "FIST with the Euclidean look-up instead of the learned distance",
                       [](FistPolicyOptions& o) { o.distance = LookupDistance::Euclidean; });
 }
 
-PointMazeMethod fist_reselect_method(int every) {
+Method fist_reselect_method(int every) {
   return fist_variant("fist-reselect-" + std::to_string(every),
                       "FIST with z re-selected every " + std::to_string(every) + " steps",
                       [every](FistPolicyOptions& o) { o.reselect_every = every; });
 }
 
-PointMazeMethod fist_no_finetune_method() {
+Method fist_no_finetune_method() {
   return {"fist-no-ft", "FIST-no-FT: the pretrained skills and distance, not fine-tuned on the demos",
-          [](PointMazeMethodContext& c, int64_t max_batch) {
+          [](MethodContext& c, int64_t max_batch) {
             return std::unique_ptr<BatchPolicy>(make_skill_policy(
                 c.pretrained_skills().model_path, c.pretrained_distance().model_path, c.demos(), batch_options(max_batch)));
           }};
 }
 
-PointMazeMethod fist_no_pretrain_method() {
+Method fist_no_pretrain_method() {
   return {"fist-no-pretrain", "FIST-no-pretrain: skills and distance trained on the demos alone",
-          [](PointMazeMethodContext& c, int64_t max_batch) {
+          [](MethodContext& c, int64_t max_batch) {
             SkillTrainingConfig skills = c.skill_finetune_config();  // 50 epochs over the demos' windows
             skills.model = SkillModelConfig::maze(c.demos().observation_dim(), c.demos().action_dim());
             // From scratch at batch 128, RAdam's first steps (plain momentum steps before its variance
@@ -84,20 +82,9 @@ PointMazeMethod fist_no_pretrain_method() {
           }};
 }
 
-PointMazeMethod fist_oracle_method() {
-  return {"fist-oracle", "FIST (oracle): the target is where the noiseless waypoint controller is H steps ahead",
-          [](PointMazeMethodContext& c, int64_t max_batch) {
-            FistPolicyOptions o = batch_options(max_batch);
-            o.distance = LookupDistance::Euclidean;  // the look-up is unused; no distance model needed
-            auto skills = make_skill_policy(c.finetuned_skills().model_path, "", c.demos(), o);
-            return std::unique_ptr<BatchPolicy>(std::make_unique<OracleTargetPolicy>(
-                std::move(skills), c.maze(), c.target(), static_cast<int>(o.horizon)));
-          }};
-}
-
-PointMazeMethod fist_one_shot_method() {
+Method fist_one_shot_method() {
   return {"fist-one-shot", "FIST from one demo: fine-tuned on and looking up only the first demo",
-          [](PointMazeMethodContext& c, int64_t max_batch) {
+          [](MethodContext& c, int64_t max_batch) {
             const auto episodes = split_episodes(c.demos());
             const Dataset one = select_episodes(c.demos(), {episodes.front()});
             const SkillTrainingConfig tune = c.skill_finetune_config();

@@ -6,8 +6,8 @@
 namespace fist {
 namespace {
 
-PointMazeMethod spirl_variant(std::string name, std::string description, SkillSource source) {
-  return {std::move(name), std::move(description), [source](PointMazeMethodContext& c, int64_t max_batch) {
+Method spirl_variant(std::string name, std::string description, SkillSource source) {
+  return {std::move(name), std::move(description), [source](MethodContext& c, int64_t max_batch) {
             FistPolicyOptions o;
             o.max_batch = max_batch;
             o.source = source;
@@ -19,13 +19,13 @@ PointMazeMethod spirl_variant(std::string name, std::string description, SkillSo
 
 }  // namespace
 
-PointMazeMethod spirl_method() {
+Method spirl_method() {
   return spirl_variant("spirl", "SPiRL: fine-tuned skills, z ~ p(z | s_t) from the state prior", SkillSource::StatePrior);
 }
-PointMazeMethod spirl_prior_finetune_method() {
+Method spirl_prior_finetune_method() {
   return {"spirl-prior-ft",
           "SPiRL with only its prior p(z | s) fine-tuned on the demos (encoder and decoder as pretrained)",
-          [](PointMazeMethodContext& c, int64_t max_batch) {
+          [](MethodContext& c, int64_t max_batch) {
             SkillTrainingConfig tune = c.skill_finetune_config();
             tune.finetune = "inverse";  // the priors only; the same stage as --finetune inverse
             const std::string pre = c.pretrained_skills().model_path;
@@ -39,11 +39,11 @@ PointMazeMethod spirl_prior_finetune_method() {
             return std::unique_ptr<BatchPolicy>(make_skill_policy(f.model_path, "", c.demos(), o));
           }};
 }
-PointMazeMethod spirl_closest_method() {
+Method spirl_closest_method() {
   return spirl_variant("spirl-closest", "SPiRL (closest): z ~ p(z | the nearest demo state)",
                        SkillSource::StatePriorClosest);
 }
-PointMazeMethod spirl_h_steps_method() {
+Method spirl_h_steps_method() {
   return spirl_variant("spirl-h-steps", "SPiRL (H-steps): z ~ p(z | the demo state H after the nearest)",
                        SkillSource::StatePriorLookahead);
 }

@@ -1,0 +1,172 @@
+#include "fist/evaluation/rollout.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/atomic_file.h"
+#include "fist/common/error.h"
+#include "fist/common/progress.h"
+#include "fist/common/rng.h"
+
+namespace fist {
+
+EvaluationSummary summarize(const std::vector<EpisodeRecord>& episodes, int runs, const std::vector<MetricSpec>& metrics) {
+  EvaluationSummary s;
+  s.episodes = static_cast<int>(episodes.size());
+  s.metrics.resize(metrics.size());
+  if (episodes.empty() || runs <= 0) return s;
+  const size_t R = static_cast<size_t>(runs);
+  std::vector<int> run_count(R, 0);
+  for (const auto& e : episodes) run_count[static_cast<size_t>(e.run)]++;
+  for (size_t m = 0; m < metrics.size(); ++m) {
+    std::vector<double> run_mean(R, 0.0);
+    for (const auto& e : episodes) run_mean[static_cast<size_t>(e.run)] += e.metrics.at(m);
+    for (size_t r = 0; r < R; ++r) run_mean[r] /= std::max(1, run_count[r]);
+    double mean = 0;
+    for (double x : run_mean) mean += x;
+    mean /= static_cast<double>(R);
+    double sum_sq = 0;
+    for (double x : run_mean) sum_sq += (x - mean) * (x - mean);
+    MetricValue& v = s.metrics[m];
+    v.mean = mean;
+    if (metrics[m].spread == MetricSpread::StandardError)
+      v.spread = runs > 1 ? std::sqrt(sum_sq / (runs - 1)) / std::sqrt(runs) : 0.0;
+    else
+      v.spread = std::sqrt(sum_sq / runs);
+  }
+  return s;
+}
+
+Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& make_scorer,
+                      const std::vector<MetricSpec>& metrics, BatchPolicy& policy,
+                      const std::vector<std::vector<double>>& starts, const RolloutConfig& config,
+                      Progress* progress) {
+  if (starts.empty() || config.runs < 1 || config.max_steps < 1)
+    throw Error("evaluation: start states, runs and max steps must all be positive");
+  const auto clock_start = std::chrono::steady_clock::now();
+  Rollouts result;
+  result.config = config;
+  result.starts = starts;
+  const int total = static_cast<int>(starts.size()) * config.runs;
+  result.episodes.resize(static_cast<size_t>(total));
+
+  // Each slot runs one episode at a time and takes the next one from the queue when it ends.
+  const int64_t slots = std::min<int64_t>(policy.max_batch(), total);
+  if (slots < 1) throw Error("evaluation: the policy serves no episode (max_batch 0)");
+  std::vector<std::unique_ptr<Environment>> envs;
+  std::vector<std::unique_ptr<EpisodeScorer>> scorers;
+  for (int64_t b = 0; b < slots; ++b) {
+    envs.push_back(make_env());
+    scorers.push_back(make_scorer());
+  }
+  const int S = envs.front()->observation_size(), A = envs.front()->action_size();
+  for (const auto& s : starts)
+    if (static_cast<int>(s.size()) != envs.front()->start_size())
+      throw Error("evaluation: a start state has " + std::to_string(s.size()) + " values, the environment takes " +
+                  std::to_string(envs.front()->start_size()));
+  result.observation_size = S;
+  const std::vector<std::string>::size_type M = metrics.size();
+  std::vector<int> episode_of(static_cast<size_t>(slots), -1), steps(static_cast<size_t>(slots), 0);
+  std::vector<double> obs(static_cast<size_t>(slots * S)), actions(static_cast<size_t>(slots * A));
+  int next_episode = 0, finished = 0;
+
+  auto record = [&](EpisodeRecord& out, const double* o) {
+    if (config.record_observations) out.observations.insert(out.observations.end(), o, o + S);
+  };
+  auto start_episode = [&](int64_t b) {
+    const size_t sb = static_cast<size_t>(b);
+    if (next_episode >= total) {
+      episode_of[sb] = -1;
+      return;
+    }
+    const int e = next_episode++;
+    EpisodeRecord& out = result.episodes[static_cast<size_t>(e)];
+    out.start = e / config.runs;
+    out.run = e % config.runs;
+    Environment& env = *envs[sb];
+    env.reset_to(starts[static_cast<size_t>(out.start)].data());
+    double* o = &obs[sb * static_cast<size_t>(S)];
+    env.observation(o);
+    scorers[sb]->begin(env, o);
+    policy.reset(b, derive_seed(config.seed, static_cast<uint64_t>(e)));
+    episode_of[sb] = e;
+    steps[sb] = 0;
+    record(out, o);
+  };
+  for (int64_t b = 0; b < slots; ++b) start_episode(b);
+
+  while (finished < total) {
+    int64_t active = 0;  // slots 0..active-1 are stepped
+    for (int64_t b = 0; b < slots; ++b)
+      if (episode_of[static_cast<size_t>(b)] >= 0) active = b + 1;
+    policy.act_batch(active, obs.data(), actions.data());
+    for (int64_t b = 0; b < active; ++b) {
+      const size_t sb = static_cast<size_t>(b);
+      const int e = episode_of[sb];
+      if (e < 0) continue;
+      Environment& env = *envs[sb];
+      env.step(&actions[sb * static_cast<size_t>(A)]);
+      ++result.env_steps;
+      int& t = steps[sb];
+      ++t;
+      double* o = &obs[sb * static_cast<size_t>(S)];
+      env.observation(o);
+      EpisodeRecord& out = result.episodes[static_cast<size_t>(e)];
+      record(out, o);
+      const bool done = scorers[sb]->after_step(env, o, t);
+      if (done || t >= config.max_steps) {
+        out.steps = t;
+        out.metrics.assign(M, 0.0);
+        scorers[sb]->finish(t, config.max_steps, out.metrics.data());
+        ++finished;
+        if (progress) progress->update(finished);
+        start_episode(b);
+      }
+    }
+  }
+  result.summary = summarize(result.episodes, config.runs, metrics);
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+  return result;
+}
+
+void write_rollouts(const Rollouts& ev, const std::vector<MetricSpec>& metrics, const std::string& json_path,
+                    const std::string& csv_path) {
+  nlohmann::json episodes = nlohmann::json::array();
+  std::ostringstream csv;
+  csv << "start,run,steps";
+  for (const auto& m : metrics) csv << ',' << m.name;
+  csv << '\n';
+  for (const auto& e : ev.episodes) {
+    nlohmann::json values = nlohmann::json::object();
+    csv << e.start << ',' << e.run << ',' << e.steps;
+    for (size_t m = 0; m < metrics.size(); ++m) {
+      values[metrics[m].name] = e.metrics.at(m);
+      csv << ',' << e.metrics.at(m);
+    }
+    csv << '\n';
+    episodes.push_back({{"start", e.start}, {"run", e.run}, {"steps", e.steps}, {"metrics", values}});
+  }
+  nlohmann::json summary = nlohmann::json::object();
+  for (size_t m = 0; m < metrics.size(); ++m)
+    summary[metrics[m].name] = {{"mean", ev.summary.metrics.at(m).mean}, {"spread", ev.summary.metrics.at(m).spread}};
+  const auto& c = ev.config;
+  const nlohmann::json j = {
+      {"config", {{"starts", ev.starts.size()}, {"runs", c.runs}, {"max_steps", c.max_steps}, {"seed", c.seed}}},
+      {"episodes_total", ev.summary.episodes},
+      {"summary", summary},
+      {"env_steps", ev.env_steps},
+      {"wall_seconds", ev.wall_seconds},
+      {"env_steps_per_second", ev.wall_seconds > 0 ? ev.env_steps / ev.wall_seconds : 0.0},
+      {"start_states", ev.starts},
+      {"episodes", episodes},
+  };
+  if (!json_path.empty()) write_text_atomically(json_path, j.dump(2) + "\n");
+  if (!csv_path.empty()) write_text_atomically(csv_path, csv.str());
+}
+
+}  // namespace fist

@@ -1,0 +1,54 @@
+#pragma once
+// The generic evaluation: episodes from given start states, each start run several times, with
+// the policy batched across episodes; every episode ends when the task's scorer says so or at the
+// cap. Any task's environment and scorer plug in; the protocol (which starts) is the task's.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fist/agents/batch_policy.h"
+#include "fist/evaluation/episode_scorer.h"
+#include "fist/evaluation/metric.h"
+
+namespace fist {
+
+class Progress;
+
+struct RolloutConfig {
+  int runs = 10;              // runs of every start
+  int max_steps = 2000;       // episode cap
+  uint64_t seed = 0;          // the policy's per-episode seeds derive from it
+  bool record_observations = true;
+};
+
+struct EpisodeRecord {
+  int start = 0, run = 0;
+  int steps = 0;                      // steps taken
+  std::vector<double> metrics;        // the scorer's, in the task's metric order
+  std::vector<double> observations;   // (steps + 1) x observation size, when recorded
+};
+
+struct Rollouts {
+  RolloutConfig config;
+  int observation_size = 0;
+  std::vector<std::vector<double>> starts;
+  std::vector<EpisodeRecord> episodes;  // start-major: start s, run r at s * runs + r
+  EvaluationSummary summary;
+  int64_t env_steps = 0;
+  double wall_seconds = 0;
+};
+
+Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& make_scorer,
+                      const std::vector<MetricSpec>& metrics, BatchPolicy& policy,
+                      const std::vector<std::vector<double>>& starts, const RolloutConfig& config,
+                      Progress* progress = nullptr);
+
+// Per metric: each run's mean over its episodes, then their mean and spread (MetricSpread).
+EvaluationSummary summarize(const std::vector<EpisodeRecord>& episodes, int runs, const std::vector<MetricSpec>& metrics);
+
+// The configuration, summary, start states and per-episode metrics as JSON, and one CSV row per
+// episode; an empty path skips that file.
+void write_rollouts(const Rollouts& rollouts, const std::vector<MetricSpec>& metrics, const std::string& json_path,
+                    const std::string& csv_path);
+
+}  // namespace fist

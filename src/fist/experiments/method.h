@@ -1,0 +1,63 @@
+#pragma once
+// The methods that `fist reproduce <task> --methods ...` compares (paper Table 4, section 4.3,
+// appendix C): FIST, its ablations, SPiRL, BC+FT and Goal-BC. A method turns the shared stages of
+// a variant (offline data, demos, pretrained and fine-tuned models, each trained once and cached on
+// disk by its settings) into a policy for the evaluation runner, training whatever only it needs.
+//
+// Adding a method every task has: one file under experiments/methods/ defining a Method, and one
+// line in experiments/methods/registry.cpp. A task's own methods come from Task::task_methods().
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "fist/agents/batch_policy.h"
+#include "fist/data/dataset.h"
+#include "fist/training/training_config.h"
+
+namespace fist {
+
+class Task;
+struct Budget;
+
+// What a method may use. The shared models are trained on first use and cached (on disk by the
+// hash of their settings, in memory for the run), so methods that share a stage share its cost.
+class MethodContext {
+ public:
+  virtual ~MethodContext() = default;
+  virtual const Task& task() const = 0;
+  virtual const std::string& variant() const = 0;
+  virtual const Budget& budget() const = 0;
+  virtual const Dataset& data() const = 0;   // the offline data
+  virtual const Dataset& demos() const = 0;  // the demos
+  virtual uint64_t base_seed() const = 0;    // the seed of the shared stages (data, demos, pretraining)
+  virtual uint64_t seed() const = 0;         // this run's seed (fine-tuning, method training)
+  // Skill model pretrained on the data (FIST's inverse model and SPiRL's prior beside each other),
+  // and the same fine-tuned on the demos with this seed.
+  virtual const TrainingResult& pretrained_skills() = 0;
+  virtual const TrainingResult& finetuned_skills() = 0;
+  // The contrastive distance pretrained on the data, and fine-tuned with demo pairs.
+  virtual const TrainingResult& pretrained_distance() = 0;
+  virtual const TrainingResult& finetuned_distance() = 0;
+  // The settings of the shared stages, for methods that train otherwise. Reading them trains nothing.
+  virtual SkillTrainingConfig skill_pretraining_config() const = 0;
+  virtual SkillTrainingConfig skill_finetune_config() const = 0;
+  virtual DistanceTrainingConfig distance_finetune_config() const = 0;
+  // A method-specific stage: `train` runs (timed, with a progress header) unless its result is cached.
+  virtual TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) = 0;
+  // A stage directory for `kind` (e.g. "bc") keyed by the hash of `settings_json` and `parent`.
+  virtual std::string stage_dir(const std::string& kind, const std::string& settings_json,
+                                const std::string& parent = "") const = 0;
+};
+
+struct Method {
+  std::string name;
+  std::string description;  // one line, for --help and the results page
+  // A policy serving up to `max_batch` episodes at once.
+  std::function<std::unique_ptr<BatchPolicy>(MethodContext& context, int64_t max_batch)> make;
+};
+
+// The methods every task has, in the results page's order.
+const std::vector<Method>& generic_methods();
+
+}  // namespace fist

@@ -1,0 +1,241 @@
+#include "fist/experiments/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+
+#include "fist/common/error.h"
+#include "fist/evaluation/bar_chart.h"
+
+namespace fist {
+namespace {
+
+std::string format(double value, int decimals) {
+  char s[64];
+  std::snprintf(s, sizeof s, "%.*f", decimals, value);
+  return s;
+}
+std::string format(double value, double spread, int decimals) {
+  return format(value, decimals) + " +- " + format(spread, decimals);
+}
+
+std::string paper_text(const std::vector<PaperNumber>& numbers, const std::string& variant, const std::string& method,
+                       const std::string& metric) {
+  const PaperNumber* p = paper_number(numbers, variant, method, metric);
+  if (!p) return "-";
+  return p->spread < 0 ? format(p->value, 2) : format(p->value, p->spread, 2);
+}
+
+size_t protocol_index(const Task& task, const std::string& protocol) {
+  const auto protocols = task.protocols();
+  std::string known;
+  for (size_t p = 0; p < protocols.size(); ++p) {
+    if (protocols[p].name == protocol) return p;
+    known += (known.empty() ? "" : ", ") + protocols[p].name;
+  }
+  throw Error("unknown protocol '" + protocol + "' of " + task.title() + " (expected one of: " + known + ")");
+}
+
+// Whether `a` is better than `b` under `spec`.
+bool better(const MetricSpec& spec, double a, double b) { return spec.higher_is_better ? a > b : a < b; }
+
+}  // namespace
+
+const PaperNumber* paper_number(const std::vector<PaperNumber>& numbers, const std::string& variant,
+                                const std::string& method, const std::string& metric) {
+  for (const auto& n : numbers)
+    if (n.variant == variant && n.method == method && n.metric == metric) return &n;
+  return nullptr;
+}
+
+std::string results_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget) {
+  const auto metrics = task.metrics();
+  const auto protocols = task.protocols();
+  const auto paper = task.paper_numbers();
+  const std::string kind = task.variant_kind();
+  const bool has_reference = !results.empty() && !results.front().reference_name.empty();
+  std::string md = "| " + kind + " | starts | method |";
+  std::string rule = "|---|---|---|";
+  for (const auto& m : metrics) {
+    md += " " + m.label + " (ours) | " + m.label + " (paper) |";
+    rule += "---|---|";
+  }
+  if (has_reference) {
+    md += " " + results.front().reference_name + " " + metrics.front().label + " |";
+    rule += "---|";
+  }
+  md += " wall time of the last run |\n" + rule + "---|\n";
+  for (const auto& r : results) {
+    const MethodResult& shown = r.methods.front();
+    for (size_t p = 0; p < protocols.size(); ++p) {
+      md += "| " + r.variant + " | " + protocols[p].label + " | " + shown.method + " |";
+      for (size_t q = 0; q < metrics.size(); ++q) {
+        const MetricValue& v = shown.per_seed.front().at(p).metrics.at(q);
+        md += " " + format(v.mean, v.spread, 2) + " | " + paper_text(paper, r.variant, shown.method, metrics[q].name) + " |";
+      }
+      if (has_reference) md += " " + format(r.reference.at(p).metrics.front().mean, 2) + " |";
+      md += " " + format(r.wall_seconds, 0) + " s |\n";
+    }
+  }
+  md += "\nBudget `" + budget.name + "`: " + std::to_string(budget.transitions) + " offline transitions, " +
+        std::to_string(budget.skill_steps) + " skill pretraining steps, " + std::to_string(budget.distance_steps) +
+        " distance steps, fine-tuning " + std::to_string(static_cast<int>(budget.finetune_epochs)) +
+        " epochs over the demos' windows (batch 128); " + std::to_string(budget.eval_starts) + " start states x " +
+        std::to_string(budget.eval_runs) + " runs, cap " + std::to_string(budget.max_steps) + " steps. ";
+  for (const auto& p : protocols) md += p.description + " ";
+  md += "The table shows the first method's first seed; ";
+  for (const auto& m : metrics)
+    md += m.label + ": mean over runs +- " +
+          (m.spread == MetricSpread::StandardError ? "standard error" : "standard deviation") + " across runs; ";
+  md += "the wall time is that of the last `fist reproduce` run of the " + kind + ", cached stages taking no time.\n";
+
+  bool several = false;
+  for (const auto& r : results) several = several || r.methods.size() > 1 || r.methods.front().seeds.size() > 1;
+  if (!several) return md;
+  md += "\n### Every method (mean +- std across seeds)\n\n| " + kind + " | method | seeds |";
+  rule = "|---|---|---|";
+  for (const auto& p : protocols)
+    for (const auto& m : metrics) {
+      md += " " + m.label + ", " + p.label + " |";
+      rule += "---|";
+    }
+  for (const auto& m : metrics) {
+    md += " paper " + m.label + " |";
+    rule += "---|";
+  }
+  md += " time |\n" + rule + "---|\n";
+  for (const auto& r : results) {
+    for (const auto& m : r.methods) {
+      md += "| " + r.variant + " | " + m.method + " | " + std::to_string(m.seeds.size()) + " |";
+      for (size_t p = 0; p < protocols.size(); ++p)
+        for (size_t q = 0; q < metrics.size(); ++q)
+          md += " " + format(m.across(p, q).mean, m.across(p, q).std, metrics[q].decimals) + " |";
+      for (const auto& q : metrics) md += " " + paper_text(paper, r.variant, m.method, q.name) + " |";
+      md += " " + (m.seconds > 0 ? std::to_string(std::lround(m.seconds)) + " s" : std::string("-")) + " |\n";
+    }
+  }
+  md += "\nPaper: " + task.paper_table() + "; '-' where the paper reports no " + task.title() +
+        " number for that method. Time: the wall time of the run that produced the method's numbers (its own "
+        "training and evaluation for every seed, and any shared stage it was the first to need).\n";
+  return md;
+}
+
+std::vector<VariantResult> read_results(const Task& task, const std::string& budget_dir,
+                                        const std::vector<std::string>& variants, const std::string& finetune) {
+  std::vector<std::string> order;
+  for (const auto& m : task_method_list(task)) order.push_back(m.name);
+  std::vector<VariantResult> results;
+  const std::string again = " (run fist reproduce " + task.name() +
+                            (finetune == "all" ? std::string() : " --finetune " + finetune) + " first)";
+  for (const auto& variant : variants.empty() ? task.variants() : variants) {
+    task.check_variant(variant);
+    const std::string path = results_dir(budget_dir + "/" + variant, finetune) + "/result.json";
+    if (!std::filesystem::exists(path)) {
+      if (variants.empty()) continue;
+      throw Error(path + ": not found" + again);
+    }
+    results.push_back(read_result(task, order, path));
+  }
+  if (results.empty())
+    throw Error(budget_dir + ": no " + results_dir("<" + task.variant_kind() + ">", finetune) + "/result.json found" +
+                again);
+  return results;
+}
+
+std::string report_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget,
+                            const std::string& png_name, const std::string& protocol) {
+  const size_t shown = protocol_index(task, protocol);
+  const auto metrics = task.metrics();
+  const auto protocols = task.protocols();
+  const auto paper = task.paper_numbers();
+  const MetricSpec& chart = metrics.at(metric_index(metrics, task.chart_metric()));
+  std::string md = "# " + task.title() + ": FIST, baselines and ablations\n\nGenerated by `fist report " + task.name() +
+                   "` from the result.json files of `fist reproduce " + task.name() + " --budget " + budget.name +
+                   (results.front().finetune == "all" ? std::string() : " --finetune " + results.front().finetune) +
+                   "`.\n\n";
+  if (results.front().finetune == "inverse")
+    md += "Fine-tuning `inverse`: on the demos, only the skill priors (FIST's inverse model q(z | s_t, s_t+H), SPiRL's "
+          "p(z | s)) are fine-tuned; the skill encoder and decoder keep their pretrained weights. BC and Goal-BC have "
+          "no prior and fine-tune every parameter either way.\n\n";
+  md += results_markdown(task, results, budget);
+  md += "\n![normalised score](" + png_name + ")\n\nNormalised " + chart.label + ", " + protocols[shown].label +
+        " (as the paper's figures: " + format(chart.normalise_from, 0) + " maps to 0, " + format(chart.normalise_to, 0) +
+        " to 1); bars are the mean across seeds, error bars their standard deviation.\n";
+
+  // The paper's claims, checked against our numbers under the protocol shown.
+  md += "\n### Against the paper (" + protocols[shown].label + ")\n\n";
+  const size_t c = metric_index(metrics, chart.name);
+  for (const auto& r : results) {
+    const MethodResult* fist = r.find("fist");
+    // Where the paper has FIST better than a baseline on the chart metric: do we?
+    for (const auto& m : r.methods) {
+      if (!fist || m.method == "fist") continue;
+      const PaperNumber* pf = paper_number(paper, r.variant, "fist", chart.name);
+      const PaperNumber* pb = paper_number(paper, r.variant, m.method, chart.name);
+      if (!pf || !pb || !better(chart, pf->value, pb->value)) continue;
+      const AcrossSeeds a = fist->across(shown, c), b = m.across(shown, c);
+      // "as the paper found" only where the gap is beyond the spread across seeds.
+      const bool ahead = better(chart, a.mean, b.mean);
+      const bool clearly = ahead && std::fabs(a.mean - b.mean) > a.std + b.std;
+      md += "- " + r.variant + ": FIST " + chart.label + " " + format(a.mean, a.std, chart.decimals) + " vs " + m.method +
+            " " + format(b.mean, b.std, chart.decimals) + ": " +
+            (clearly ? "FIST ahead beyond the spread across seeds, as the paper found"
+                     : ahead ? "FIST ahead, but within the spread across seeds: not shown"
+                             : "FIST is not ahead, which disagrees with the paper") +
+            "\n";
+    }
+    // Every number of ours far from the paper's.
+    for (const auto& m : r.methods) {
+      for (size_t q = 0; q < metrics.size(); ++q) {
+        const PaperNumber* p = paper_number(paper, r.variant, m.method, metrics[q].name);
+        if (!p) continue;
+        const AcrossSeeds ours = m.across(shown, q);
+        const double scale = std::fabs(metrics[q].normalise_to - metrics[q].normalise_from);
+        if (std::fabs(ours.mean - p->value) <= 0.1 * scale) continue;
+        const bool ours_better = better(metrics[q], ours.mean, p->value);
+        md += "- " + r.variant + ", " + m.method + ": " + metrics[q].label + " " +
+              format(ours.mean, metrics[q].decimals) + " against the paper's " + format(p->value, 2) + ": " +
+              (ours_better ? "better than the paper's" : "worse than the paper's") +
+              (m.method == "fist" ? "" : ours_better ? " (a stronger baseline weakens the paper's claim)" : "") + "\n";
+      }
+    }
+  }
+  md += task.paper_checks(results);
+  return md;
+}
+
+void render_report_png(const Task& task, const std::vector<VariantResult>& results, const std::string& protocol,
+                       const std::string& path) {
+  const size_t shown = protocol_index(task, protocol);
+  const auto metrics = task.metrics();
+  const size_t c = metric_index(metrics, task.chart_metric());
+  const MetricSpec& chart = metrics[c];
+  BarChartOptions o;
+  o.title = task.title() + ": normalised " + chart.label + ", " + task.protocols()[shown].label;
+  o.y_label = "normalised " + chart.label;
+  for (const auto& r : results)
+    for (const auto& m : r.methods)
+      if (std::find(o.series.begin(), o.series.end(), m.method) == o.series.end()) o.series.push_back(m.method);
+  std::vector<BarGroup> groups;
+  for (const auto& r : results) {
+    BarGroup g;
+    g.label = r.variant;
+    for (const auto& name : o.series) {
+      const MethodResult* m = r.find(name);
+      if (!m) {
+        g.values.push_back(std::numeric_limits<double>::quiet_NaN());
+        g.errors.push_back(0);
+        continue;
+      }
+      const AcrossSeeds& a = m->across(shown, c);
+      g.values.push_back(chart.normalised(a.mean));
+      g.errors.push_back(a.std / std::fabs(chart.normalise_to - chart.normalise_from));
+    }
+    groups.push_back(g);
+  }
+  render_bar_chart_png(groups, o, path);
+}
+
+}  // namespace fist

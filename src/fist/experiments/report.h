@@ -1,0 +1,34 @@
+#pragma once
+// The results page of a task's comparison, generated from the result.json files that
+// `fist reproduce <task>` leaves in each variant's directory: the tables of results_markdown, a
+// check of the paper's claims against our numbers (where they disagree, the page says so), and one
+// PNG bar chart of the task's normalised chart metric, as the paper's figures.
+#include <string>
+#include <vector>
+
+#include "fist/experiments/reproduction.h"
+
+namespace fist {
+
+// Reads the result.json of each variant that has one (the task's order) under
+// <budget_dir>/<variant>/ (results_dir for the fine-tuning mode `finetune`). `variants` empty:
+// every variant found; otherwise only those, and each must have its file. Throws fist::Error
+// naming the file when one is missing or unreadable.
+std::vector<VariantResult> read_results(const Task& task, const std::string& budget_dir,
+                                        const std::vector<std::string>& variants = {},
+                                        const std::string& finetune = "all");
+
+// The page's markdown; `png_name` is the picture's file name as the page links it, `protocol` the
+// protocol the chart shows.
+std::string report_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget,
+                            const std::string& png_name, const std::string& protocol);
+// The bar chart: one group per variant, one bar per method (mean across seeds of the normalised
+// chart metric, error bar the std), under `protocol`.
+void render_report_png(const Task& task, const std::vector<VariantResult>& results, const std::string& protocol,
+                       const std::string& path);
+
+// The paper's number for (variant, method, metric), or null.
+const PaperNumber* paper_number(const std::vector<PaperNumber>& numbers, const std::string& variant,
+                                const std::string& method, const std::string& metric);
+
+}  // namespace fist

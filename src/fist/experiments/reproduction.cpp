@@ -1,0 +1,303 @@
+#include "fist/experiments/reproduction.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/atomic_file.h"
+#include "fist/common/error.h"
+#include "fist/common/progress.h"
+#include "fist/data/hdf5_io.h"
+#include "fist/experiments/stage_cache.h"
+#include "fist/training/distance_trainer.h"
+#include "fist/training/skill_trainer.h"
+
+namespace fist {
+namespace fs = std::filesystem;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+using TimedStage = std::function<bool(const std::string&, const std::function<bool()>&)>;
+
+// The shared stages of one variant, trained on first use.
+class VariantContext final : public MethodContext {
+ public:
+  VariantContext(const Task& task, const ReproductionOptions& o, const std::string& dir, const Dataset& data,
+                 const Dataset& demos, std::string data_key, std::string demos_key, TimedStage timed_stage)
+      : task_(task), o_(o), dir_(dir), data_(data), demos_(demos), data_key_(std::move(data_key)),
+        demos_key_(std::move(demos_key)), timed_(std::move(timed_stage)) {
+    skills_ = task.skill_pretraining(o.budget);
+    skills_.seed = o.seed;
+    skills_.threads = o.threads;
+    skills_.progress = o.progress;
+    distance_ = task.distance_pretraining(o.budget);
+    distance_.seed = o.seed;
+    distance_.threads = o.threads;
+    distance_.progress = o.progress;
+  }
+
+  void set_seed(uint64_t seed) {
+    if (seed != seed_) ft_.reset(), dft_.reset();
+    seed_ = seed;
+  }
+
+  const Task& task() const override { return task_; }
+  const std::string& variant() const override { return o_.variant; }
+  const Budget& budget() const override { return o_.budget; }
+  const Dataset& data() const override { return data_; }
+  const Dataset& demos() const override { return demos_; }
+  uint64_t base_seed() const override { return o_.seed; }
+  uint64_t seed() const override { return seed_; }
+
+  SkillTrainingConfig skill_pretraining_config() const override { return skills_; }
+  SkillTrainingConfig skill_finetune_config() const override {
+    SkillTrainingConfig tune = skills_;
+    tune.batch_size = 128;
+    tune.steps = 0;
+    tune.epochs = o_.budget.finetune_epochs;
+    tune.finetune = o_.finetune;
+    tune.seed = seed_;
+    return tune;
+  }
+  DistanceTrainingConfig distance_finetune_config() const override {
+    DistanceTrainingConfig tune = distance_;
+    tune.steps = o_.budget.distance_finetune_steps;
+    tune.seed = seed_;
+    return tune;
+  }
+
+  // Pretraining stages are keyed by the data's settings too, fine-tuning by the demos' as well.
+  const TrainingResult& pretrained_skills() override {
+    if (!pre_)
+      pre_ = stage("skill pretraining",
+                   [&] { return train_skills(data_, skills_, stage_dir("skills", to_json(skills_), data_key_)); });
+    return *pre_;
+  }
+  const TrainingResult& finetuned_skills() override {
+    if (!ft_) {
+      const std::string init = pretrained_skills().model_path;
+      const SkillTrainingConfig tune = skill_finetune_config();
+      ft_ = stage("skill fine-tuning", [&] {
+        return train_skills(demos_, tune, stage_dir("skills_finetuned", to_json(tune), init + "|" + demos_key_), init);
+      });
+    }
+    return *ft_;
+  }
+  const TrainingResult& pretrained_distance() override {
+    if (!dpre_)
+      dpre_ = stage("distance pretraining", [&] {
+        return train_distance(data_, nullptr, distance_, stage_dir("distance", to_json(distance_), data_key_));
+      });
+    return *dpre_;
+  }
+  const TrainingResult& finetuned_distance() override {
+    if (!dft_) {
+      const std::string init = pretrained_distance().model_path;
+      const DistanceTrainingConfig tune = distance_finetune_config();
+      dft_ = stage("distance fine-tuning", [&] {
+        return train_distance(data_, &demos_, tune,
+                              stage_dir("distance_finetuned", to_json(tune), init + "|" + demos_key_), init);
+      });
+    }
+    return *dft_;
+  }
+
+  TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) override {
+    TrainingResult r;
+    timed_(name, [&] { return (r = train()).from_cache; });
+    return r;
+  }
+  std::string stage_dir(const std::string& kind, const std::string& settings_json,
+                        const std::string& parent = "") const override {
+    return keyed_dir(dir_ + "/" + kind, settings_json, parent);
+  }
+
+ private:
+  const Task& task_;
+  const ReproductionOptions& o_;
+  std::string dir_;
+  const Dataset& data_;
+  const Dataset& demos_;
+  std::string data_key_, demos_key_;
+  TimedStage timed_;
+  SkillTrainingConfig skills_;
+  DistanceTrainingConfig distance_;
+  uint64_t seed_ = 0;
+  std::optional<TrainingResult> pre_, ft_, dpre_, dft_;
+};
+
+// This run's methods, plus those of an earlier result.json of the same settings that this run did
+// not redo; a file of other settings is set aside as result.replaced.json, not lost.
+void merge_earlier_methods(const Task& task, const std::vector<std::string>& order, const std::string& path,
+                           VariantResult& result) {
+  if (!fs::exists(path)) return;
+  std::string why;
+  try {
+    const auto previous = nlohmann::json::parse(read_text_file(path));
+    if (previous.value("budget", "") == result.budget && previous.value("seed", uint64_t{0}) == result.seed &&
+        previous.value("finetune", "all") == result.finetune && previous.value("task", "") == result.task) {
+      const VariantResult earlier = read_result(task, order, path);
+      for (const auto& m : earlier.methods)
+        if (!result.find(m.method)) result.methods.push_back(m);
+    } else {
+      why = "written by a run of other settings (task, budget, seed or fine-tuning)";
+    }
+  } catch (const nlohmann::json::exception& e) {
+    why = std::string("unreadable (") + e.what() + ")";
+  } catch (const Error& e) {
+    why = std::string("unreadable (") + e.what() + ")";
+  }
+  if (!why.empty()) {
+    const std::string aside = fs::path(path).parent_path().string() + "/result.replaced.json";
+    fs::rename(path, aside);
+    std::fprintf(stderr, "%s: %s; moved to %s\n", path.c_str(), why.c_str(), aside.c_str());
+  }
+  std::vector<MethodResult> ordered;
+  for (const auto& name : order)
+    if (const MethodResult* m = result.find(name)) ordered.push_back(*m);
+  for (const auto& m : result.methods)
+    if (std::find(order.begin(), order.end(), m.method) == order.end()) ordered.push_back(m);
+  result.methods = std::move(ordered);
+}
+
+}  // namespace
+
+std::string results_dir(const std::string& variant_dir, const std::string& finetune) {
+  return finetune == "all" ? variant_dir : variant_dir + "/finetune-" + finetune;
+}
+
+VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  const std::string who = "reproduce " + task.name();
+  if (o.methods.empty()) throw Error(who + ": no method to run");
+  if (o.seeds < 1) throw Error(who + ": seeds must be at least 1, got " + std::to_string(o.seeds));
+  task.check_variant(o.variant);
+  const std::vector<Method> methods = task_method_list(task);
+  std::vector<std::string> order;
+  for (const auto& m : methods) order.push_back(m.name);
+  for (const auto& m : o.methods) find_method(methods, m);  // unknown names fail before any work
+  const std::string dir = o.work_dir + "/" + o.variant;
+  fs::create_directories(dir);
+  const std::string out_dir = results_dir(dir, o.finetune);
+  fs::create_directories(out_dir);
+  VariantResult result;
+  result.task = task.name();
+  result.variant = o.variant;
+  for (const auto& p : task.protocols()) result.protocols.push_back(p.name);
+  const std::vector<MetricSpec> metrics = task.metrics();
+  for (const auto& m : metrics) result.metrics.push_back(m.name);
+  result.directory = out_dir;
+  result.budget = o.budget.name;
+  result.finetune = o.finetune;
+  result.seed = o.seed;
+  auto stage = [&](const std::string& name, const std::function<bool()>& run) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (o.progress) std::fprintf(stderr, "== %s: %s\n", o.variant.c_str(), name.c_str());
+    const bool cached = run();
+    result.stages.push_back({name, seconds_since(t0), cached});
+    if (o.progress && cached) std::fprintf(stderr, "   (cached)\n");
+    return cached;
+  };
+
+  // 1. The offline data and the demos, from the task's generators.
+  const std::string data_path = dir + "/data.h5", demos_path = dir + "/demos.h5";
+  const std::string data_key = task.data_settings(o.variant, o.budget, o.seed);
+  const std::string demos_key = task.demo_settings(o.variant, o.seed);
+  stage("offline data", [&] {
+    return cached_file_stage(dir + "/data.stage.json", data_path, data_key, [&] {
+      Progress p(task.name() + " data", o.budget.transitions, "transitions", o.progress);
+      const Dataset d = task.generate_data(o.variant, o.budget, o.seed, &p);
+      p.finish();
+      write_d4rl(data_path, d);
+    });
+  });
+  stage("demos", [&] {
+    return cached_file_stage(dir + "/demos.stage.json", demos_path, demos_key,
+                             [&] { write_d4rl(demos_path, task.generate_demos(o.variant, o.seed)); });
+  });
+  const Dataset data = read_dataset(data_path);
+  const Dataset demos = read_dataset(demos_path);
+  VariantContext context(task, o, dir, data, demos, data_key, demos_key, stage);
+
+  // 2. Every method and seed: train what it needs (shared stages once), evaluate under every
+  //    protocol. The start states are drawn once, from the base seed.
+  const std::vector<EvaluationProtocol> protocols = task.protocols();
+  std::vector<std::vector<std::vector<double>>> starts;
+  int64_t max_batch = 0;
+  const EvaluationScene scene = task.scene(o.variant);
+  for (const auto& p : protocols) {
+    starts.push_back(scene.starts(p.name, demos, o.budget.eval_starts, o.seed));
+    max_batch = std::max<int64_t>(max_batch, static_cast<int64_t>(starts.back().size()) * o.budget.eval_runs);
+  }
+  auto evaluate = [&](BatchPolicy& policy, size_t p, uint64_t seed, Progress* progress) {
+    RolloutConfig rc;
+    rc.runs = o.budget.eval_runs;
+    rc.max_steps = o.budget.max_steps;
+    rc.seed = seed;
+    return run_rollouts(scene.environment, scene.scorer, metrics, policy, starts[p], rc, progress);
+  };
+  for (const auto& name : o.methods) {
+    const Method& method = find_method(methods, name);
+    MethodResult mr;
+    mr.method = name;
+    mr.description = method.description;
+    const auto t_method = std::chrono::steady_clock::now();
+    for (int k = 0; k < o.seeds; ++k) {
+      const uint64_t seed = o.seed + static_cast<uint64_t>(k);
+      context.set_seed(seed);
+      auto policy = method.make(context, max_batch);
+      const std::string out = out_dir + "/" + name + "/seed" + std::to_string(seed);
+      fs::create_directories(out);
+      std::vector<EvaluationSummary> summaries;
+      stage("evaluation: " + name + " seed " + std::to_string(seed), [&] {
+        for (size_t p = 0; p < protocols.size(); ++p) {
+          const std::string suffix = p == 0 ? "" : "_" + protocols[p].name;
+          Progress progress("evaluate " + name + " (" + protocols[p].label + ")",
+                            static_cast<int64_t>(starts[p].size()) * o.budget.eval_runs, "episodes", o.progress);
+          const Rollouts r = evaluate(*policy, p, seed, &progress);
+          progress.finish();
+          write_rollouts(r, metrics, out + "/eval" + suffix + ".json", out + "/eval" + suffix + ".csv");
+          scene.render(demos, r, name + " on " + task.title() + " " + o.variant + ", " + protocols[p].label,
+                       out + "/rollouts" + suffix + ".png");
+          summaries.push_back(r.summary);
+        }
+        return false;
+      });
+      mr.seeds.push_back(seed);
+      mr.per_seed.push_back(summaries);
+    }
+    mr.seconds = seconds_since(t_method);
+    fill_across_seeds(mr);
+    result.methods.push_back(mr);
+  }
+  // 3. The task's reference policy from the same starts, for scale.
+  if (scene.reference) {
+    const auto reference = scene.reference(max_batch);
+    result.reference_name = scene.reference_name;
+    for (size_t p = 0; p < protocols.size(); ++p) {
+      const Rollouts r = evaluate(*reference, p, o.seed, nullptr);
+      const std::string suffix = p == 0 ? "" : "_" + protocols[p].name;
+      write_rollouts(r, metrics, out_dir + "/eval_reference" + suffix + ".json",
+                     out_dir + "/eval_reference" + suffix + ".csv");
+      result.reference.push_back(r.summary);
+    }
+  }
+
+  // 4. result.json: this run's methods, plus those of an earlier run of the same settings.
+  const std::string result_path = out_dir + "/result.json";
+  merge_earlier_methods(task, order, result_path, result);
+  result.wall_seconds = seconds_since(t_start);
+  write_text_atomically(result_path, result_json(result));
+  return result;
+}
+
+}  // namespace fist

@@ -1,0 +1,44 @@
+#pragma once
+// The paper's experiment for any task, end to end: offline data and demos from the task's
+// generators, skill and distance pretraining, fine-tuning on the demos, then every method and seed
+// evaluated under every protocol of the task, beside the task's reference policy. Each stage is
+// cached by its settings, so a rerun skips what is done.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fist/experiments/results.h"
+#include "fist/experiments/task.h"
+
+namespace fist {
+
+struct ReproductionOptions {
+  std::string variant;             // one of task.variants()
+  Budget budget;
+  std::string work_dir = "runs";   // stages go to <work_dir>/<variant>/...
+  uint64_t seed = 0;
+  int threads = 1;
+  std::string finetune = "all";    // "all" (the paper) or "inverse" (only the priors)
+  bool progress = true;
+  std::vector<std::string> methods = {"fist"};
+  // Seeds seed, seed+1, ...: each fine-tunes, trains the method's own models and evaluates anew;
+  // the data, demos and pretrained models are shared (seed `seed`).
+  int seeds = 1;
+};
+
+// Where a variant's results go: <variant_dir> when every parameter is fine-tuned (the paper), and
+// <variant_dir>/finetune-<mode> otherwise, so the two settings keep separate results beside the
+// stages they share.
+std::string results_dir(const std::string& variant_dir, const std::string& finetune);
+
+// Runs the methods of `options` on one variant and writes <results dir>/result.json. Methods of an
+// earlier run in the same directory (same budget, seed and fine-tuning) that this run does not
+// redo are kept, so adding one method to a finished comparison runs only that method.
+VariantResult reproduce_variant(const Task& task, const ReproductionOptions& options);
+
+// A markdown table of the first method's numbers beside the paper's, with the reference policy's
+// for scale; with several methods or seeds, a second table lists every method (mean +- std
+// across seeds).
+std::string results_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget);
+
+}  // namespace fist

@@ -1,0 +1,61 @@
+#pragma once
+// The results of `fist reproduce <task>` for one variant: per method, per seed, per protocol, per
+// metric (any number of each, named by the task), written to and read from <results dir>/result.json.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fist/evaluation/metric.h"
+
+namespace fist {
+
+class Task;
+
+struct StageTiming {
+  std::string stage;
+  double seconds = 0;
+  bool cached = false;
+};
+
+// Mean and population standard deviation of one statistic across seeds.
+struct AcrossSeeds {
+  double mean = 0, std = 0;
+};
+
+struct MethodResult {
+  std::string method, description;
+  std::vector<uint64_t> seeds;
+  std::vector<std::vector<EvaluationSummary>> per_seed;  // [seed][protocol]
+  std::vector<std::vector<AcrossSeeds>> across_seeds;    // [protocol][metric], of the metric's mean
+  // Wall time of the run that produced these results: the method's own training, evaluation, and
+  // any shared stage it was the first to need.
+  double seconds = 0;
+
+  const AcrossSeeds& across(size_t protocol, size_t metric) const { return across_seeds.at(protocol).at(metric); }
+};
+
+// across_seeds from per_seed.
+void fill_across_seeds(MethodResult& result);
+
+struct VariantResult {
+  std::string task, variant;
+  std::vector<std::string> protocols, metrics;  // names, in the task's order
+  std::vector<MethodResult> methods;
+  std::string reference_name;                   // "" when the task has no reference policy
+  std::vector<EvaluationSummary> reference;     // [protocol], from the same starts
+  std::vector<StageTiming> stages;
+  double wall_seconds = 0;
+  std::string directory;  // where result.json and <method>/seed<k>/ are
+  std::string budget, finetune = "all";
+  uint64_t seed = 0;
+
+  const MethodResult* find(const std::string& method) const;
+};
+
+// The JSON text of result.json, and its reading: protocols and metrics are matched by name to the
+// task's, methods put in `method_order` (then names this build does not know). Throws fist::Error
+// naming the file and the missing key when `path` is not one.
+std::string result_json(const VariantResult& result);
+VariantResult read_result(const Task& task, const std::vector<std::string>& method_order, const std::string& path);
+
+}  // namespace fist

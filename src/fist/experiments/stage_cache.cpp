@@ -1,0 +1,38 @@
+#include "fist/experiments/stage_cache.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/atomic_file.h"
+
+namespace fist {
+namespace fs = std::filesystem;
+
+bool cached_file_stage(const std::string& stamp, const std::string& output, const std::string& settings_json,
+                       const std::function<void()>& produce) {
+  const nlohmann::json settings = nlohmann::json::parse(settings_json);
+  if (fs::exists(stamp) && fs::exists(output)) {
+    try {
+      if (nlohmann::json::parse(read_text_file(stamp)) == settings) return true;
+    } catch (const nlohmann::json::exception&) {
+    }
+  }
+  produce();
+  write_text_atomically(stamp, settings.dump(2) + "\n");
+  return false;
+}
+
+std::string keyed_dir(const std::string& base, const std::string& settings_json, const std::string& parent) {
+  nlohmann::json settings = nlohmann::json::parse(settings_json);
+  settings.erase("threads");
+  settings.erase("progress");
+  uint64_t h = 1469598103934665603ull;  // FNV-1a
+  for (const char c : settings.dump() + "|" + parent) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return base + "-" + std::string(hex).substr(0, 8);
+}
+
+}  // namespace fist

@@ -1,0 +1,50 @@
+#include "fist/experiments/task.h"
+
+#include <algorithm>
+
+#include "fist/common/error.h"
+
+namespace fist {
+
+void Task::check_variant(const std::string& variant) const {
+  const auto known = variants();
+  if (std::find(known.begin(), known.end(), variant) != known.end()) return;
+  std::string list;
+  for (const auto& v : known) list += (list.empty() ? "" : ", ") + v;
+  throw Error("unknown " + title() + " " + variant_kind() + " '" + variant + "' (expected one of: " + list + ")");
+}
+
+std::vector<Method> task_method_list(const Task& task) {
+  std::vector<Method> methods = generic_methods();
+  for (auto& m : task.task_methods()) methods.push_back(std::move(m));
+  return methods;
+}
+
+const Method& find_method(const std::vector<Method>& methods, const std::string& name) {
+  std::string known;
+  for (const auto& m : methods) {
+    if (m.name == name) return m;
+    known += (known.empty() ? "" : ", ") + m.name;
+  }
+  throw Error("unknown method '" + name + "' (expected one of: " + known + ", or all)");
+}
+
+std::vector<std::string> parse_method_list(const std::vector<Method>& methods, const std::string& list) {
+  std::vector<std::string> names;
+  if (list == "all") {
+    for (const auto& m : methods) names.push_back(m.name);
+    return names;
+  }
+  size_t begin = 0;
+  while (begin <= list.size()) {
+    const size_t end = std::min(list.find(',', begin), list.size());
+    const std::string name = list.substr(begin, end - begin);
+    if (name.empty()) throw Error("--methods: empty name in '" + list + "'");
+    find_method(methods, name);  // checks it
+    if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
+    begin = end + 1;
+  }
+  return names;
+}
+
+}  // namespace fist

@@ -1,0 +1,59 @@
+#pragma once
+// Maze layouts in D4RL's text form: rows separated by a backslash or a newline, '#' a wall, 'O' a
+// free cell, 'G' the maze's goal cell (free). Row i is the x index and column j the y index of
+// the PointMaze coordinates (docs/design.md, PointMaze), so D4RL datasets and policies line up with ours.
+#include <string>
+#include <vector>
+
+namespace fist {
+
+struct MazeCell {
+  int row = 0;
+  int col = 0;
+  bool operator==(const MazeCell& o) const { return row == o.row && col == o.col; }
+  bool operator!=(const MazeCell& o) const { return !(*this == o); }
+};
+
+class MazeLayout {
+ public:
+  // Parses a layout; `source` names it in errors, which give the row and column at fault.
+  static MazeLayout parse(const std::string& text, const std::string& source = "<layout>");
+  static MazeLayout from_file(const std::string& path);
+  // Built-in layouts: large, left-blocked, right-blocked, bottom-blocked, medium, umaze.
+  static MazeLayout builtin(const std::string& name);
+  static std::vector<std::string> builtin_names();
+  // A built-in name, or else a path to a layout text file.
+  static MazeLayout resolve(const std::string& name_or_path);
+
+  const std::string& name() const { return name_; }
+  int rows() const { return rows_; }
+  int cols() const { return cols_; }
+  // Cells outside the grid count as walls.
+  bool is_wall(int row, int col) const;
+  bool is_free(int row, int col) const { return !is_wall(row, col); }
+  bool is_free(const MazeCell& c) const { return is_free(c.row, c.col); }
+  const std::vector<MazeCell>& free_cells() const { return free_cells_; }
+  std::vector<MazeCell> wall_cells() const;
+  // The cell a continuous position (qpos) lies in, as D4RL's controller rounds it.
+  static MazeCell cell_of(double x, double y);
+  // The text form, rows separated by newlines.
+  std::string to_string() const;
+
+ private:
+  std::string name_;
+  int rows_ = 0, cols_ = 0;
+  std::vector<char> cells_;  // row-major, '#', 'O' or 'G'
+  std::vector<MazeCell> free_cells_;
+};
+
+// A few-shot task of the paper: skill data is collected in `blocked_layout`; demonstrations go
+// to `target` (a cell inside the blocked part) in the unblocked LARGE maze.
+struct MazeRegion {
+  std::string name;            // left, right, bottom
+  std::string blocked_layout;  // built-in layout name
+  MazeCell target;
+};
+const MazeRegion& maze_region(const std::string& name);
+std::vector<std::string> maze_region_names();
+
+}  // namespace fist

@@ -1,0 +1,66 @@
+// The PointMaze-only methods: FIST with the waypoint-oracle look-ahead (the paper's FIST (oracle)
+// ablation) and FIST with skills from far noisier offline data (the paper's limitation study).
+#include <filesystem>
+
+#include "fist/data/hdf5_io.h"
+#include "fist/experiments/methods/methods.h"
+#include "fist/experiments/task.h"
+#include "fist/tasks/pointmaze/oracle_target_policy.h"
+#include "fist/tasks/pointmaze/pointmaze_task.h"
+#include "fist/training/skill_trainer.h"
+
+namespace fist {
+
+Method fist_oracle_method(const PointMazeTaskConfig& task) {
+  return {"fist-oracle", "FIST (oracle): the target is where the noiseless waypoint controller is H steps ahead",
+          [task](MethodContext& c, int64_t max_batch) {
+            FistPolicyOptions o;
+            o.max_batch = max_batch;
+            o.distance = LookupDistance::Euclidean;  // the look-up is unused; no distance model needed
+            auto skills = make_skill_policy(c.finetuned_skills().model_path, "", c.demos(), o);
+            const MazeCell t = find_region(task, c.variant()).target;
+            return std::unique_ptr<BatchPolicy>(std::make_unique<OracleTargetPolicy>(
+                std::move(skills), task.maze, std::array<double, 2>{double(t.row), double(t.col)},
+                static_cast<int>(o.horizon)));
+          }};
+}
+
+// Offline data recorded with N(0, 1.5^2) instead of N(0, 0.5^2) on the controller's action (the
+// paper does not give its noise level). The contrastive distance is FIST's own; the skills are
+// pretrained on the noisy data and fine-tuned on the demos.
+Method fist_noisy_data_method(const PointMazeTaskConfig& task) {
+  return {"fist-noisy-data", "FIST with skills pretrained on offline data with N(0, 1.5^2) action noise (3x)",
+          [task](MethodContext& c, int64_t max_batch) {
+            MazeDataConfig dc = pointmaze_data_config(c.budget(), c.base_seed());
+            dc.action_noise = 1.5;
+            const MazeLayout& blocked = find_region(task, c.variant()).data_layout;
+            const std::string settings = maze_data_settings(blocked, dc);
+            const std::string dir = c.stage_dir("data_noisy", settings);
+            const std::string path = dir + "/data.h5";
+            c.stage("noisy offline data", [&] {
+              TrainingResult r;
+              r.from_cache = std::filesystem::exists(path);  // written atomically: present means complete
+              if (!r.from_cache) {
+                std::filesystem::create_directories(dir);
+                write_d4rl(path, generate_maze_data(blocked, dc));
+              }
+              return r;
+            });
+            const Dataset noisy = read_dataset(path);
+            const SkillTrainingConfig pre = c.skill_pretraining_config();
+            const TrainingResult p = c.stage("skill pretraining on the noisy data", [&] {
+              return train_skills(noisy, pre, c.stage_dir("skills_noisy", to_json(pre), settings));
+            });
+            const SkillTrainingConfig tune = c.skill_finetune_config();
+            const TrainingResult f = c.stage("skill fine-tuning (noisy pretraining)", [&] {
+              return train_skills(c.demos(), tune, c.stage_dir("skills_noisy_finetuned", to_json(tune), p.model_path),
+                                  p.model_path);
+            });
+            FistPolicyOptions po;
+            po.max_batch = max_batch;
+            return std::unique_ptr<BatchPolicy>(
+                make_skill_policy(f.model_path, c.finetuned_distance().model_path, c.demos(), po));
+          }};
+}
+
+}  // namespace fist
