@@ -4,6 +4,7 @@
 
 #include "fist/agents/export_networks.h"
 #include "fist/common/error.h"
+#include "fist/common/test_support.h"
 #include "fist/models/torch_setup.h"
 
 namespace fist {
@@ -113,7 +114,7 @@ TEST(FistPolicy, SameSeedSameActionsAndReselectionInterval) {
   double again[4];
   a.act_batch(2, obs, again);
   EXPECT_EQ(again[0], act[0]);
-  EXPECT_THROW(a.act_batch(3, obs, act), Error);
+  expect_error([&] { a.act_batch(3, obs, act); }, {"FIST policy", "batch of 3", "1..2"});
   // With mean z the action does not depend on the seed.
   o.sample_z = false;
   o.max_batch = 1;
@@ -128,9 +129,9 @@ TEST(FistPolicy, SameSeedSameActionsAndReselectionInterval) {
 
 }  // namespace fist
 
-#include "fist/envs/maze_data.h"
-#include "fist/envs/point_maze.h"
-#include "fist/models/batches.h"
+#include "fist/tasks/pointmaze/maze_data.h"
+#include "fist/tasks/pointmaze/point_maze.h"
+#include "fist/training/batches.h"
 #include "fist/training/window_sampler.h"
 
 namespace fist {
@@ -212,7 +213,8 @@ TEST(ExportNetworks, HalfPrecisionWeightsStayCloseToFloat) {
   }
   EXPECT_GT(worst, 0.0);  // the weights really changed
   EXPECT_LT(worst, 1e-2 * std::max(1.0, scale));
-  EXPECT_THROW(half.add_layer(20, 2, std::vector<float>(40, 0.f).data(), nullptr, Activation::None), Error);
+  expect_error([&] { half.add_layer(20, 2, std::vector<float>(40, 0.f).data(), nullptr, Activation::None); },
+               {"dense network", "before switching to half-precision"});
 }
 
 }  // namespace fist

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/common/error.h"
+#include "fist/common/test_support.h"
 #include "fist/data/dataset_summary.h"
 
 namespace fist {
@@ -156,10 +157,10 @@ TEST(DatasetValidate, NamesTheKeyAtFault) {
   }
   Dataset bad_flag = d;
   bad_flag.terminals[1] = 2;
-  EXPECT_THROW(bad_flag.validate("src"), Error);
+  expect_error([&] { bad_flag.validate("src"); }, {"src: key 'terminals'", "must be 0 or 1", "row 1"});
   Dataset nan = d;
   nan.actions.at(2, 0) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_THROW(nan.validate("src"), Error);
+  expect_error([&] { nan.validate("src"); }, {"src: key 'actions'", "non-finite", "row 2, column 0"});
 }
 
 TEST(DatasetSummary, ReportsSizesEpisodesAndStatistics) {

@@ -11,6 +11,7 @@
 
 #include "fist/common/error.h"
 #include "fist/common/rng.h"
+#include "fist/common/test_support.h"
 
 namespace fist {
 namespace {
@@ -104,19 +105,6 @@ class FixtureWriter {
   }
   hid_t file_ = -1;
 };
-
-// Runs `f`, which must throw fist::Error whose message contains every one of `parts`.
-template <typename F>
-void expect_error(F&& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "expected a fist::Error";
-  } catch (const Error& e) {
-    const std::string message = e.what();
-    for (const auto& part : parts)
-      EXPECT_NE(message.find(part), std::string::npos) << "message: " << message << "\nlacks: " << part;
-  }
-}
 
 // Random dataset; values rounded to float when stored as float32 so that round trips are exact.
 Dataset random_dataset(int64_t n, Precision precision, bool with_infos, uint64_t seed = 1) {
@@ -317,8 +305,8 @@ TEST(Hdf5Read, SilencesHdf5ErrorPrintingAndRestoresTheHandler) {
   void* before_data = nullptr;
   H5Eget_auto2(H5E_DEFAULT, &before_handler, &before_data);
   ::testing::internal::CaptureStderr();
-  EXPECT_THROW(read_d4rl(path), Error);
-  EXPECT_THROW(read_d4rl(dir.file("missing.hdf5")), Error);
+  expect_error([&] { read_d4rl(path); }, {path, "missing key 'actions'"});
+  expect_error([&] { read_d4rl(dir.file("missing.hdf5")); }, {dir.file("missing.hdf5"), "does not exist"});
   EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
   H5E_auto2_t after_handler = nullptr;
   void* after_data = nullptr;

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "fist/common/rng.h"
-#include "fist/models/batches.h"
+#include "fist/training/batches.h"
 #include "fist/models/skill_model.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/window_sampler.h"

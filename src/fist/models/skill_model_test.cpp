@@ -6,7 +6,8 @@
 
 #include "fist/common/error.h"
 #include "fist/common/rng.h"
-#include "fist/models/batches.h"
+#include "fist/common/test_support.h"
+#include "fist/training/batches.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/window_sampler.h"
 
@@ -49,12 +50,15 @@ TEST(SkillModel, ModuleOutputShapes) {
 
 TEST(SkillModel, RejectsMisshapenBatches) {
   SkillModel model(SkillModelConfig::maze(4, 2));
-  EXPECT_THROW(model->forward({torch::zeros({2, 10, 4}), torch::zeros({2, 10, 2})}), Error);  // needs H+1 states
-  EXPECT_THROW(model->forward({torch::zeros({2, 11, 5}), torch::zeros({2, 10, 2})}), Error);
-  EXPECT_THROW(model->forward({torch::zeros({2, 11, 4}), torch::zeros({3, 10, 2})}), Error);
+  expect_error([&] { model->forward({torch::zeros({2, 10, 4}), torch::zeros({2, 10, 2})}); },  // needs H+1 states
+               {"states [2, 10, 4]", "must be [B, H+1, S]", "actions [2, 10, 2]"});
+  expect_error([&] { model->forward({torch::zeros({2, 11, 5}), torch::zeros({2, 10, 2})}); },
+               {"SkillBatch states", "last dim 4", "got [2, 11, 5]"});
+  expect_error([&] { model->forward({torch::zeros({2, 11, 4}), torch::zeros({3, 10, 2})}); },
+               {"states [2, 11, 4]", "actions [3, 10, 2]"});
   SkillModelConfig bad = SkillModelConfig::maze(4, 2);
   bad.latent_dim = 0;
-  EXPECT_THROW(SkillModel{bad}, Error);
+  expect_error([&] { SkillModel{bad}; }, {"SkillModelConfig", "latent_dim must be >= 1, got 0"});
 }
 
 // Linear(i, o) has i*o + o parameters; a bias-free block linear 128*128 plus BatchNorm's 2*128.
@@ -305,7 +309,8 @@ TEST(SkillModel, SpirlVariantHasStatePriorInsteadOfInverse) {
 
 TEST(SkillModel, PriorLossNamesRoundTrip) {
   for (auto k : {PriorLoss::DetachedNll, PriorLoss::AnalyticKl}) EXPECT_EQ(prior_loss_from_string(prior_loss_name(k)), k);
-  EXPECT_THROW(prior_loss_from_string("kl"), Error);
+  expect_error([] { prior_loss_from_string("kl"); },
+               {"prior loss 'kl'", "detached_nll, analytic_kl"});
 }
 
 }  // namespace

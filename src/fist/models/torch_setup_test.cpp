@@ -4,13 +4,14 @@
 #include <torch/torch.h>
 
 #include "fist/common/error.h"
+#include "fist/common/test_support.h"
 
 namespace fist {
 
 TEST(TorchSetup, ThreadsAreASetting) {
   set_torch_threads(1);
   EXPECT_EQ(torch_threads(), 1);
-  EXPECT_THROW(set_torch_threads(0), Error);
+  expect_error([] { set_torch_threads(0); }, {"threads must be at least 1", "got 0"});
 }
 
 TEST(TorchSetup, SeedMakesSamplingRepeatable) {

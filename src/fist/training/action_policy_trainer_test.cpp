@@ -9,8 +9,9 @@
 
 #include "fist/agents/action_agent.h"
 #include "fist/agents/export_networks.h"
-#include "fist/envs/maze_data.h"
-#include "fist/envs/maze_layout.h"
+#include "fist/common/test_support.h"
+#include "fist/tasks/pointmaze/maze_data.h"
+#include "fist/tasks/pointmaze/maze_layout.h"
 
 namespace fist {
 namespace {
@@ -61,7 +62,7 @@ TEST(ActionPolicyTrainer, GoalConditionedModelNeedsGoals) {
   ActionPolicyConfig c;
   c.goal_conditioned = true;
   ActionPolicy policy(c);
-  EXPECT_THROW(policy->forward(torch::zeros({2, 4})), std::exception);
+  expect_error([&] { policy->forward(torch::zeros({2, 4})); }, {"action policy", "goal-conditioned", "goals"});
   EXPECT_EQ(policy->forward(torch::zeros({2, 4}), torch::zeros({2, 4})).mu.sizes(), (std::vector<int64_t>{2, 2}));
 }
 

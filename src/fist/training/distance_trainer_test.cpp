@@ -5,8 +5,9 @@
 #include <filesystem>
 
 #include "fist/common/error.h"
-#include "fist/envs/maze_data.h"
-#include "fist/models/batches.h"
+#include "fist/common/test_support.h"
+#include "fist/tasks/pointmaze/maze_data.h"
+#include "fist/training/batches.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/window_sampler.h"
 
@@ -101,7 +102,8 @@ TEST(DistanceTrainer, ResumesExactlyCachesAndFinetunesWithDemos) {
   EXPECT_TRUE(train_distance(maze_data(), nullptr, config, straight).from_cache);
   auto changed = config;
   changed.demo_fraction = 0.25;  // changes nothing without demos, but the recorded config differs
-  EXPECT_THROW(train_distance(maze_data(), nullptr, changed, straight), Error);
+  expect_error([&] { train_distance(maze_data(), nullptr, changed, straight); },
+               {straight, "different settings", "demo_fraction", "0.25 now"});
 
   // Fine-tuning with demo pairs mixed in starts from the pretrained weights and moves them.
   auto ft_config = config;
@@ -114,7 +116,8 @@ TEST(DistanceTrainer, ResumesExactlyCachesAndFinetunesWithDemos) {
   // Other demos are other inputs.
   Dataset other = maze_demos();
   other.observations.at(3, 0) += 0.01;
-  EXPECT_THROW(train_distance(maze_data(), &other, ft_config, ft, a.model_path), Error);
+  expect_error([&] { train_distance(maze_data(), &other, ft_config, ft, a.model_path); },
+               {ft, "different settings", "inputs.demo_fingerprint"});
 }
 
 TEST(DistanceTrainer, NonFiniteLossStopsWithTheStep) {
@@ -132,7 +135,8 @@ TEST(DistanceTrainer, NonFiniteLossStopsWithTheStep) {
   }
   EXPECT_TRUE(fs::exists(fs::path(dir) / "checkpoint.pt"));
   EXPECT_FALSE(fs::exists(fs::path(dir) / "model.pt"));
-  EXPECT_THROW(load_distance_model(dir + "/checkpoint.pt"), Error);  // not a model file
+  expect_error([&] { load_distance_model(dir + "/checkpoint.pt"); },  // not a model file
+               {dir + "/checkpoint.pt", "holds a fist_checkpoint", "expected a distance_model"});
 }
 
 }  // namespace

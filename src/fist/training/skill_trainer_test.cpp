@@ -10,8 +10,9 @@
 
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
-#include "fist/envs/maze_data.h"
-#include "fist/models/batches.h"
+#include "fist/common/test_support.h"
+#include "fist/tasks/pointmaze/maze_data.h"
+#include "fist/training/batches.h"
 #include "fist/models/radam.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/checkpoint.h"
@@ -173,13 +174,13 @@ TEST(SkillTrainer, CheckpointRoundTripsBitExact) {
     EXPECT_EQ(la.total.item<double>(), lb.total.item<double>());
     expect_same_tensors(*model, *other);
   }
-  EXPECT_THROW(
-      {
+  expect_error(
+      [&] {
         SkillModel m(config.model);
         RAdam o(m->parameters());
         load_checkpoint(dir + "/missing.pt", *m, o);
       },
-      Error);
+      {dir + "/missing.pt", "no such checkpoint"});
 }
 
 // ---- the run directory contract ----
@@ -252,7 +253,7 @@ TEST(SkillTrainer, RerunIsCachedAndAChangedConfigIsAnError) {
   // Other data in the same directory is not mistaken for the cached run either.
   Dataset other = maze_data();
   other.actions.at(100, 0) = 0.125;
-  EXPECT_THROW(train_skills(other, config, dir), Error);
+  expect_error([&] { train_skills(other, config, dir); }, {dir, "different settings", "inputs.data_fingerprint"});
 }
 
 TEST(SkillTrainer, NonFiniteLossStopsWithTheStepAndKeepsTheLastCheckpoint) {
@@ -399,8 +400,10 @@ TEST(TrainingConfig, RejectsUnknownKeysAndBadValuesNamingFileAndKey) {
   expect_mentions(R"({"optimizer": "sgd"})", "optimizer");
   expect_mentions(R"({"model": 3})", "model");
   expect_mentions("{ not json", "not valid JSON");
-  EXPECT_THROW(distance_training_config_from_json(R"({"offset": "far"})", "d.json"), Error);
-  EXPECT_THROW(distance_training_config_from_json(R"({"model": {"embed": 3}})", "d.json"), Error);
+  expect_error([] { distance_training_config_from_json(R"({"offset": "far"})", "d.json"); },
+               {"d.json", "key 'offset'", "'far'", "horizon, uniform"});
+  expect_error([] { distance_training_config_from_json(R"({"model": {"embed": 3}})", "d.json"); },
+               {"d.json", "unknown key 'model.embed'", "embed_dim"});
 }
 
 TEST(TrainingConfig, DistanceConfigJsonRoundTrips) {

@@ -7,6 +7,7 @@
 #include <set>
 
 #include "fist/common/error.h"
+#include "fist/common/test_support.h"
 
 namespace fist {
 namespace {
@@ -55,7 +56,7 @@ TEST(WindowSampler, EnumeratesExactlyTheStartsInsideEpisodes) {
   for (int64_t i = 0; i < sampler.window_count(); ++i) EXPECT_EQ(sampler.window_start(i), expected[i]) << i;
   EXPECT_EQ(expected.front(), 5);         // first row of the 11-row episode
   EXPECT_EQ(expected.back(), 5 + 11 + 12 + 19);  // L - H - 1 inside the last episode
-  EXPECT_THROW(sampler.window_start(sampler.window_count()), Error);
+  expect_error([&] { sampler.window_start(23); }, {"window index 23", "outside [0, 23)"});
 }
 
 TEST(WindowSampler, CopiedWindowHoldsHPlusOneStatesAndHActions) {
@@ -164,9 +165,11 @@ TEST(WindowSampler, SameSeedSameBatchesOtherSeedOthers) {
 
 TEST(WindowSampler, RejectsDataWithoutAnyWindow) {
   const Dataset data = dataset_with_episodes({4, 10, 7});  // H=10 needs 11 rows
-  EXPECT_THROW(WindowSampler(data, split_episodes(data), {10, WindowSampling::UniformWindow}), Error);
+  expect_error([&] { WindowSampler(data, split_episodes(data), {10, WindowSampling::UniformWindow}); },
+               {"no episode has the 11 rows", "horizon 10"});
   EXPECT_NO_THROW(WindowSampler(data, split_episodes(data), {9, WindowSampling::UniformWindow}));
-  EXPECT_THROW(WindowSampler(data, {{0, 100}}, {2, WindowSampling::UniformWindow}), Error);
+  expect_error([&] { WindowSampler(data, {{0, 100}}, {2, WindowSampling::UniformWindow}); },
+               {"episode [0, 100)", "outside the 21 rows"});
 }
 
 TEST(WindowSampler, SequentialCopyMatchesIndexOrder) {
@@ -176,7 +179,8 @@ TEST(WindowSampler, SequentialCopyMatchesIndexOrder) {
   std::vector<float> s(static_cast<size_t>(n * sampler.state_floats())), a(static_cast<size_t>(n * sampler.action_floats()));
   sampler.copy_windows(0, n, s.data(), a.data());
   for (int64_t i = 0; i < n; ++i) EXPECT_EQ(s[i * sampler.state_floats()], static_cast<float>(sampler.window_start(i)));
-  EXPECT_THROW(sampler.copy_windows(1, n, s.data(), a.data()), Error);
+  expect_error([&] { sampler.copy_windows(1, n, s.data(), a.data()); },
+               {"windows [1, " + std::to_string(n + 1) + ")", "outside [0, " + std::to_string(n) + ")"});
 }
 
 int64_t rows_in(const std::vector<Episode>& episodes) {
@@ -237,8 +241,9 @@ TEST(ValidationSplit, SplitsOneLongRolloutAndKeepsWholeDataWithoutFraction) {
   const auto none = split_for_validation(one, 0.0, 1);
   ASSERT_EQ(none.train.size(), 1u);
   EXPECT_TRUE(none.validation.empty());
-  EXPECT_THROW(split_for_validation(one, 1.0, 1), Error);
-  EXPECT_THROW(split_for_validation({{0, 500}}, 0.1, 1, 1000), Error);  // a single piece cannot be split
+  expect_error([&] { split_for_validation(one, 1.0, 1); }, {"validation fraction", "[0, 1)", "got 1.0"});
+  expect_error([] { split_for_validation({{0, 500}}, 0.1, 1, 1000); },  // a single piece cannot be split
+               {"single piece of 500 rows", "piece_rows"});
 }
 
 TEST(DistancePairSampler, PositiveIsHStepsLaterInTheSameEpisode) {
@@ -282,7 +287,7 @@ TEST(WindowSampling, NamesRoundTrip) {
     EXPECT_EQ(window_sampling_from_string(window_sampling_name(m)), m);
   for (auto o : {PositiveOffset::Horizon, PositiveOffset::UniformUpToHorizon})
     EXPECT_EQ(positive_offset_from_string(positive_offset_name(o)), o);
-  EXPECT_THROW(window_sampling_from_string("uniform"), Error);
+  expect_error([] { window_sampling_from_string("uniform"); }, {"window sampling 'uniform'", "window, episode"});
 }
 
 }  // namespace

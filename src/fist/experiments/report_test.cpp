@@ -1,0 +1,89 @@
+#include "fist/experiments/report.h"
+
+#include <gtest/gtest.h>
+
+#include "fist/common/error.h"
+
+#include "fist/tasks/pointmaze/pointmaze_task.h"
+
+namespace fist {
+namespace {
+
+// A method whose every seed has `length` (+ k * jitter for seed k) and `success` under both protocols.
+MethodResult method(const std::string& name, double length, double jitter, double success) {
+  MethodResult m;
+  m.method = name;
+  for (int k = 0; k < 3; ++k) {
+    m.seeds.push_back(static_cast<uint64_t>(k));
+    EvaluationSummary s;
+    s.episodes = 100;
+    s.metrics = {{length + (k - 1) * jitter, 1.0}, {success, 0.0}};
+    m.per_seed.push_back({s, s});
+  }
+  fill_across_seeds(m);
+  return m;
+}
+
+VariantResult left_with(const std::vector<MethodResult>& methods) {
+  VariantResult r;
+  r.task = "pointmaze";
+  r.variant = "left";
+  r.protocols = {"random", "demos"};
+  r.metrics = {"length", "success"};
+  r.methods = methods;
+  r.budget = "quick";
+  return r;
+}
+
+std::string line_of(const std::string& md, const std::string& start) {
+  const size_t b = md.find(start);
+  if (b == std::string::npos) return "(no line starting '" + start + "')";
+  return md.substr(b, md.find('\n', b) - b);
+}
+
+}  // namespace
+
+// The paper has FIST ahead of BC+FT on Left (363.87 vs 1089.76 steps): the page says "as the paper
+// found" only where our gap is beyond the spread across seeds.
+TEST(Report, VerdictsOnThePapersOrderingRespectTheSpreadAcrossSeeds) {
+  const auto task = make_pointmaze_task();
+  const Budget budget = task->budget("quick");
+  auto verdict = [&](const MethodResult& bc) {
+    const std::string md = report_markdown(*task, {left_with({method("fist", 300, 10, 1.0), bc})}, budget, "r.png",
+                                           "demos");
+    return line_of(md, "- left: FIST length");
+  };
+  EXPECT_EQ(verdict(method("bc", 900, 10, 0.7)),
+            "- left: FIST length 300.0 +- 8.2 vs bc 900.0 +- 8.2: FIST ahead beyond the spread across seeds, as "
+            "the paper found");
+  EXPECT_EQ(verdict(method("bc", 310, 60, 1.0)),
+            "- left: FIST length 300.0 +- 8.2 vs bc 310.0 +- 49.0: FIST ahead, but within the spread across seeds: "
+            "not shown");
+  EXPECT_EQ(verdict(method("bc", 250, 10, 1.0)),
+            "- left: FIST length 300.0 +- 8.2 vs bc 250.0 +- 8.2: FIST is not ahead, which disagrees with the paper");
+}
+
+// A baseline far better than the paper's is reported as weakening the paper's claim, not as a win.
+TEST(Report, ABaselineStrongerThanThePapersWeakensTheClaim) {
+  const auto task = make_pointmaze_task();
+  const std::string md = report_markdown(*task, {left_with({method("fist", 300, 0, 1.0), method("bc", 320, 0, 1.0)})},
+                                         task->budget("quick"), "r.png", "demos");
+  EXPECT_EQ(line_of(md, "- left, bc: length"),
+            "- left, bc: length 320.0 against the paper's 1089.76: better than the paper's (a stronger baseline "
+            "weakens the paper's claim)");
+  EXPECT_EQ(line_of(md, "- left, fist: length"), "(no line starting '- left, fist: length')");  // 300 vs 363.87: close
+}
+
+TEST(Report, UnknownProtocolIsNamed) {
+  const auto task = make_pointmaze_task();
+  try {
+    report_markdown(*task, {left_with({method("fist", 300, 0, 1.0)})}, task->budget("quick"), "r.png", "corners");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown protocol 'corners' of PointMaze (expected one of: random, demos)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace fist
