@@ -90,7 +90,11 @@ bool Args::parse(const std::vector<std::string>& argv) {
         values_[name] = "1";
       } else {
         if (!has_value) {
-          if (i + 1 >= argv.size()) throw Error("option '--" + name + "' needs a value");
+          // The next word is the value, unless it is another option (a forgotten value would
+          // otherwise swallow the next flag silently); --name=--x passes such a value.
+          if (i + 1 >= argv.size() || argv[i + 1].rfind("--", 0) == 0)
+            throw Error("option '--" + name + "' needs a value" +
+                        (i + 1 < argv.size() ? " (got the option '" + argv[i + 1] + "')" : std::string()));
           value = argv[++i];
         }
         values_[name] = value;
@@ -126,6 +130,12 @@ int64_t Args::integer(const std::string& name) const {
   return x;
 }
 
+uint64_t Args::seed(const std::string& name) const {
+  const int64_t x = integer(name);
+  if (x < 0) throw Error("option '--" + name + "' expects a seed (a non-negative integer), got '" + str(name) + "'");
+  return static_cast<uint64_t>(x);
+}
+
 double Args::number(const std::string& name) const {
   const std::string v = str(name);
   char* end = nullptr;
@@ -141,7 +151,8 @@ std::array<double, 2> Args::point(const std::string& name) const {
   char* end2 = nullptr;
   const double x = std::strtod(v.c_str(), &end1);
   const double y = comma == std::string::npos ? 0.0 : std::strtod(v.c_str() + comma + 1, &end2);
-  if (comma == std::string::npos || end1 != v.c_str() + comma || end2 == v.c_str() + comma + 1 || *end2 != '\0')
+  if (comma == std::string::npos || comma == 0 || end1 != v.c_str() + comma || end2 == v.c_str() + comma + 1 ||
+      *end2 != '\0')
     throw Error("option '--" + name + "' expects X,Y (two numbers), got '" + v + "'");
   return {x, y};
 }

@@ -26,7 +26,8 @@ class Args {
 
   std::string str(const std::string& name) const;
   int64_t integer(const std::string& name) const;
-  uint64_t seed(const std::string& name) const { return static_cast<uint64_t>(integer(name)); }
+  // A non-negative integer (a negative one is an error, not a wrapped-around huge seed).
+  uint64_t seed(const std::string& name) const;
   double number(const std::string& name) const;
   // "X,Y": two numbers separated by a comma.
   std::array<double, 2> point(const std::string& name) const;

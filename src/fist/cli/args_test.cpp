@@ -105,6 +105,21 @@ TEST(Args, FlagWithoutItsValueIsNamed) {
   expect_error([] { example().parse({"data.h5", "--out", "o", "--steps"}); }, {"'--steps'", "needs a value"});
 }
 
+TEST(Args, AForgottenValueDoesNotSwallowTheNextFlag) {
+  expect_error([] { example().parse({"data.h5", "--out", "o", "--name", "--steps", "3"}); },
+               {"'--name' needs a value", "got the option '--steps'"});
+  EXPECT_EQ(parsed({"--name=--steps"}).str("name"), "--steps");  // an '=' passes such a value on purpose
+}
+
+TEST(Args, SeedMustNotBeNegative) {
+  Args args("fist example [options]", "An example command.");
+  args.option("seed", "0", "random seed");
+  ASSERT_TRUE(args.parse({"--seed", "-1"}));
+  expect_error([&] { args.seed("seed"); }, {"'--seed'", "non-negative", "'-1'"});
+  ASSERT_TRUE(args.parse({"--seed", "12"}));
+  EXPECT_EQ(args.seed("seed"), 12u);
+}
+
 TEST(Args, MalformedIntegerNamesTheFlagAndTheValue) {
   for (const std::string bad : {"ten", "5x", "1.5", "", "99999999999999999999"})
     expect_error([&] { parsed({"--steps", bad}).integer("steps"); }, {"'--steps'", "an integer", "'" + bad + "'"});
@@ -122,7 +137,7 @@ TEST(Args, PointIsTwoNumbersSeparatedByAComma) {
 }
 
 TEST(Args, MalformedPointNamesTheFlagAndTheValue) {
-  for (const std::string bad : {"1.5", "1.5,", "1,2,3", "a,b", "1;2", ""})
+  for (const std::string bad : {"1.5", "1.5,", ",2", "1,2,3", "a,b", "1;2", ""})
     expect_error([&] { parsed({"--goal", bad}).point("goal"); }, {"'--goal'", "X,Y", "'" + bad + "'"});
 }
 
