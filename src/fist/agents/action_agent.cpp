@@ -1,15 +1,16 @@
 #include "fist/agents/action_agent.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "fist/common/error.h"
 
 namespace fist {
 
 ActionAgent::ActionAgent(DenseNetwork policy, int64_t state_dim, int64_t action_dim, std::unique_ptr<DemoLookup> lookup,
-                         int64_t max_batch)
+                         int64_t max_batch, ActionAgentOptions options)
     : policy_(std::move(policy)), state_dim_(state_dim), action_dim_(action_dim), max_batch_(max_batch),
-      lookup_(std::move(lookup)) {
+      lookup_(std::move(lookup)), options_(options) {
   if (max_batch_ < 1) throw Error("action agent: max batch must be at least 1");
   const int64_t inputs = lookup_ ? 2 * state_dim_ : state_dim_;
   if (policy_.input_dim() != inputs || policy_.output_dim() != 2 * action_dim_)
@@ -22,11 +23,13 @@ ActionAgent::ActionAgent(DenseNetwork policy, int64_t state_dim, int64_t action_
   out_.resize(static_cast<size_t>(max_batch_ * 2 * action_dim_));
   scratch_.resize(static_cast<size_t>(policy_.scratch_floats(max_batch_)));
   nearest_.resize(static_cast<size_t>(max_batch_));
+  rngs_.resize(static_cast<size_t>(max_batch_));
 }
 
-void ActionAgent::reset(int64_t slot, uint64_t) {
+void ActionAgent::reset(int64_t slot, uint64_t seed) {
   if (slot < 0 || slot >= max_batch_)
     throw Error("action agent: slot " + std::to_string(slot) + " outside the batch of " + std::to_string(max_batch_));
+  rngs_[static_cast<size_t>(slot)].seed_with(seed);
 }
 
 void ActionAgent::act_batch(int64_t n, const double* observations, double* actions) {
@@ -45,9 +48,18 @@ void ActionAgent::act_batch(int64_t n, const double* observations, double* actio
   } else {
     policy_.forward(obs_f_.data(), n, out_.data(), scratch_.data());
   }
-  for (int64_t i = 0; i < n; ++i)
-    for (int64_t k = 0; k < action_dim_; ++k)
-      actions[i * action_dim_ + k] = out_[static_cast<size_t>(i * 2 * action_dim_ + k)];  // the mean
+  for (int64_t i = 0; i < n; ++i) {
+    const float* mu = out_.data() + i * 2 * action_dim_;
+    const float* log_sigma = mu + action_dim_;
+    for (int64_t k = 0; k < action_dim_; ++k) {
+      double a = mu[k];
+      if (options_.sample) {
+        const float ls = std::clamp(log_sigma[k], options_.log_sigma_min, options_.log_sigma_max);
+        a += std::exp(static_cast<double>(ls)) * rngs_[static_cast<size_t>(i)].normal();
+      }
+      actions[i * action_dim_ + k] = a;
+    }
+  }
 }
 
 }  // namespace fist

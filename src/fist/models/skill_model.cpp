@@ -49,6 +49,14 @@ PriorLoss prior_loss_from_string(const std::string& name) {
   throw Error("prior loss '" + name + "' is not one of: detached_nll, analytic_kl");
 }
 
+const char* latent_reduction_name(LatentReduction kind) { return kind == LatentReduction::Sum ? "sum" : "mean"; }
+
+LatentReduction latent_reduction_from_string(const std::string& name) {
+  if (name == "sum") return LatentReduction::Sum;
+  if (name == "mean") return LatentReduction::Mean;
+  throw Error("latent reduction '" + name + "' is not one of: sum, mean");
+}
+
 SkillModelConfig SkillModelConfig::maze(int64_t state_dim, int64_t action_dim) {
   SkillModelConfig c;
   c.state_dim = state_dim;
@@ -222,10 +230,15 @@ SkillLosses SkillModelImpl::loss(const SkillBatch& batch) { return loss(batch, f
 SkillLosses SkillModelImpl::loss(const SkillBatch& batch, const SkillForward& out) const {
   SkillLosses l;
   l.rec = 0.5 * torch::mse_loss(out.reconstruction, batch.actions);
-  l.kl = out.posterior.kl_to_standard_normal().mean();
+  // Per sample, the densities sum over the Z dimensions; the authors' form averages over them.
+  auto batch_mean = [&](const torch::Tensor& per_sample) {
+    const torch::Tensor m = per_sample.mean();
+    return config_.latent_reduction == LatentReduction::Mean ? m / static_cast<double>(config_.latent_dim) : m;
+  };
+  l.kl = batch_mean(out.posterior.kl_to_standard_normal());
   auto prior_term = [&](const DiagonalGaussian& prior) {
-    if (config_.prior_loss == PriorLoss::DetachedNll) return -prior.log_prob(out.z.detach()).mean();
-    return out.posterior.detach().kl_to(prior).mean();
+    if (config_.prior_loss == PriorLoss::DetachedNll) return batch_mean(-prior.log_prob(out.z.detach()));
+    return batch_mean(out.posterior.detach().kl_to(prior));
   };
   l.total = l.rec + config_.beta * l.kl;
   if (out.inverse.mu.defined()) {

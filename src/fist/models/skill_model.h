@@ -22,6 +22,13 @@ enum class PriorLoss {
 const char* prior_loss_name(PriorLoss kind);
 PriorLoss prior_loss_from_string(const std::string& name);  // "detached_nll" | "analytic_kl"
 
+// How the KL and prior terms reduce over the Z latent dimensions (docs/design.md, Skill model and
+// losses): summed (the density's own value) or averaged (the authors' code, where beta then weighs
+// the KL Z times less).
+enum class LatentReduction { Sum, Mean };
+const char* latent_reduction_name(LatentReduction kind);
+LatentReduction latent_reduction_from_string(const std::string& name);  // "sum" | "mean"
+
 struct SkillModelConfig {
   int64_t state_dim = 4;
   int64_t action_dim = 2;
@@ -43,6 +50,7 @@ struct SkillModelConfig {
   double lstm_forget_bias = 1.0;
   double beta = 1e-2;  // weight of KL(q_phi || N(0, I))
   PriorLoss prior_loss = PriorLoss::DetachedNll;
+  LatentReduction latent_reduction = LatentReduction::Sum;
 
   // The authors' PointMaze / AntMaze shapes (E 32, 3 decoder blocks, beta 1e-2).
   static SkillModelConfig maze(int64_t state_dim, int64_t action_dim);
@@ -129,8 +137,8 @@ struct SkillForward {
 
 // The loss terms, each a scalar tensor. Reductions:
 //   rec   = 0.5 * squared error, mean over all B*H*A elements (unit-variance Gaussian NLL up to a constant);
-//   kl    = KL(q_phi || N(0, I)) summed over latent dims, mean over the batch;
-//   inverse_prior / state_prior = the PriorLoss term, summed over latent dims, mean over the batch
+//   kl    = KL(q_phi || N(0, I)) summed (or averaged: latent_reduction) over latent dims, mean over the batch;
+//   inverse_prior / state_prior = the PriorLoss term, reduced over latent dims the same way, mean over the batch
 //           (DetachedNll includes the 0.5 log 2 pi constant of the density);
 //   total = rec + beta * kl + inverse_prior + state_prior (absent terms are skipped).
 struct SkillLosses {

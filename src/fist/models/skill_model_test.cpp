@@ -168,6 +168,33 @@ TEST(SkillModel, LossTermsFollowTheirDefinitions) {
   }
 }
 
+// For a known posterior N(0.5, e^-0.4) and inverse model N(0.3, e^0.2) in each of the 10 latent
+// dimensions, the terms take their closed forms: per dimension (the authors' mean over dimensions)
+// with latent_reduction mean, 10x that (the sum) by default.
+TEST(SkillModel, KlAndPriorTermsReduceOverLatentDimensionsAsSet) {
+  const int64_t B = 4, Z = 10;
+  SkillForward out;
+  out.posterior = DiagonalGaussian(torch::full({B, Z}, 0.5), torch::full({B, Z}, -0.2));
+  out.inverse = DiagonalGaussian(torch::full({B, Z}, 0.3), torch::full({B, Z}, 0.1));
+  out.z = torch::full({B, Z}, 0.7);
+  out.reconstruction = torch::zeros({B, 10, 2});
+  const SkillBatch batch{torch::zeros({B, 11, 4}), torch::zeros({B, 10, 2})};
+  const double kl_per_dim = 0.5 * (std::exp(-0.4) + 0.25 - 1.0) + 0.2;  // 0.5 (sigma^2 + mu^2 - 1) - log sigma
+  const double nll_per_dim = 0.5 * std::log(2 * M_PI) + 0.1 + 0.5 * std::pow((0.7 - 0.3) / std::exp(0.1), 2);
+  for (const auto reduction : {LatentReduction::Mean, LatentReduction::Sum}) {
+    SkillModelConfig c = SkillModelConfig::maze(4, 2);
+    c.latent_reduction = reduction;
+    SkillModel model(c);
+    const auto l = model->loss(batch, out);
+    const double dims = reduction == LatentReduction::Mean ? 1.0 : static_cast<double>(Z);
+    EXPECT_NEAR(l.kl.item<double>(), dims * kl_per_dim, 1e-6) << latent_reduction_name(reduction);
+    EXPECT_NEAR(l.inverse_prior.item<double>(), dims * nll_per_dim, 1e-5) << latent_reduction_name(reduction);
+  }
+  EXPECT_EQ(latent_reduction_from_string("mean"), LatentReduction::Mean);
+  EXPECT_EQ(std::string(latent_reduction_name(LatentReduction::Sum)), "sum");
+  expect_error([] { latent_reduction_from_string("max"); }, {"'max'", "sum, mean"});
+}
+
 // The prior term trains q_psi only: its gradient never reaches the encoder or decoder.
 TEST(SkillModel, PriorTermTrainsOnlyTheInverseModel) {
   for (auto kind : {PriorLoss::DetachedNll, PriorLoss::AnalyticKl}) {

@@ -160,6 +160,7 @@ Json skill_model_json(const SkillModelConfig& c) {
   j["lstm_forget_bias"] = c.lstm_forget_bias;
   j["beta"] = c.beta;
   j["prior_loss"] = prior_loss_name(c.prior_loss);
+  j["latent_reduction"] = latent_reduction_name(c.latent_reduction);
   return j;
 }
 
@@ -184,6 +185,7 @@ void read_skill_model(Reader& r, SkillModelConfig& c) {
   r.number("lstm_forget_bias", c.lstm_forget_bias);
   r.number("beta", c.beta);
   r.choice("prior_loss", c.prior_loss, prior_loss_from_string);
+  r.choice("latent_reduction", c.latent_reduction, latent_reduction_from_string);
   r.finish();
 }
 
