@@ -70,7 +70,7 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
       throw Error("evaluation: a start state has " + std::to_string(s.size()) + " values, the environment takes " +
                   std::to_string(envs.front()->start_size()));
   result.observation_size = S;
-  const std::vector<std::string>::size_type M = metrics.size();
+  const size_t M = metrics.size();
   std::vector<int> episode_of(static_cast<size_t>(slots), -1), steps(static_cast<size_t>(slots), 0);
   std::vector<double> obs(static_cast<size_t>(slots * S)), actions(static_cast<size_t>(slots * A));
   int next_episode = 0, finished = 0;
