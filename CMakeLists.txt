@@ -21,7 +21,6 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # One static library per layer, lowest first; each links only the layers below it, and
 # cmake/check_layers.cmake fails the build when a file includes a header from a layer above its own.
-set(FIST_LAYERS common data envs models training agents evaluation experiments tasks cli)
 file(GLOB_RECURSE FIST_ALL_SOURCES CONFIGURE_DEPENDS src/fist/*.cpp src/fist/*.h)
 set(FIST_LAYER_STAMP ${CMAKE_BINARY_DIR}/check_layers.stamp)
 add_custom_command(
