@@ -15,7 +15,7 @@
 namespace fist {
 
 struct ActionAgentOptions {
-  bool sample = false;  // a ~ N(mu, sigma^2) (the authors' code) instead of the mean
+  bool sample = true;  // a ~ N(mu, sigma^2) as the authors' code; false: act with the mean
   // The policy's clamp of log sigma (its ActionPolicyConfig), applied before sampling.
   float log_sigma_min = -10.f, log_sigma_max = 2.f;
 };

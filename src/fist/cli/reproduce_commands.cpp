@@ -56,6 +56,8 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("finetune", "all", "fine-tune all parameters (the paper) or only the priors (inverse)")
       .option("methods", "fist", "comma-separated methods, or all: " + joined(method_names(task), ", "))
       .option("seeds", "3", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
+      .option("starts", "", "start states a drawn protocol draws per evaluation seed (default: the budget's)")
+      .option("runs", "", "runs of every start (default: the budget's)")
       .flag("quiet", "no progress lines");
   if (!args.parse(argv)) return 0;
   std::vector<std::string> variants = task.variants();
@@ -73,6 +75,11 @@ int reproduce_task(const Task& task, const Argv& argv) {
   o.methods = parse_method_list(task_method_list(task), args.str("methods"));
   o.seeds = static_cast<int>(args.integer("seeds"));
   if (o.seeds < 1) throw Error("--seeds must be at least 1, got " + args.str("seeds"));
+  if (!args.str("starts").empty()) o.budget.eval_starts = static_cast<int>(args.integer("starts"));
+  if (!args.str("runs").empty()) o.budget.eval_runs = static_cast<int>(args.integer("runs"));
+  if (o.budget.eval_starts < 1 || o.budget.eval_runs < 1)
+    throw Error("--starts and --runs must be at least 1, got " + std::to_string(o.budget.eval_starts) + " and " +
+                std::to_string(o.budget.eval_runs));
   std::vector<VariantResult> results;
   for (const auto& v : variants) {
     o.variant = v;
@@ -99,7 +106,7 @@ int report_task(const Task& task, const Argv& argv) {
   args.option("work-dir", "runs/" + task.name(), "the --work-dir of fist reproduce " + task.name())
       .option("budget", "quick", "the budget whose results to report")
       .option("out-dir", "", "where results.md and results.png go (default <work-dir>/<budget>)")
-      .option("starts", protocols.back(), "the protocol the chart and the paper's checks use: " + joined(protocols, " or "))
+      .option("starts", task.report_protocol(), "the protocol the chart and the paper's checks use: " + joined(protocols, " or "))
       .option(kind + "s", "", "comma-separated " + kind + "s to report (default: every " + kind + " with a result.json)")
       .option("finetune", "all", "which runs to report: those of --finetune all (the paper) or inverse");
   if (!args.parse(argv)) return 0;

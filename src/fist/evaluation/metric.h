@@ -34,6 +34,9 @@ struct MetricValue {
 struct EvaluationSummary {
   int episodes = 0;
   std::vector<MetricValue> metrics;
+  // Start states evaluated, and how many of them succeeded in every run (-1: the task names no
+  // success metric).
+  int starts = 0, solved_starts = -1;
 };
 
 // The index of `name` in `specs`; throws fist::Error naming it and the known ones when absent.

@@ -130,8 +130,47 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
     }
   }
   result.summary = summarize(result.episodes, config.runs, metrics);
+  result.summary.starts = static_cast<int>(starts.size());
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   return result;
+}
+
+std::vector<std::vector<double>> per_start_means(const Rollouts& rollouts, size_t metric_count) {
+  std::vector<std::vector<double>> means(rollouts.starts.size(), std::vector<double>(metric_count, 0.0));
+  std::vector<int> count(rollouts.starts.size(), 0);
+  for (const auto& e : rollouts.episodes) {
+    const size_t s = static_cast<size_t>(e.start);
+    for (size_t m = 0; m < metric_count; ++m) means.at(s)[m] += e.metrics.at(m);
+    ++count[s];
+  }
+  for (size_t s = 0; s < means.size(); ++s)
+    for (double& v : means[s]) v /= std::max(1, count[s]);
+  return means;
+}
+
+int solved_starts(const Rollouts& rollouts, size_t metric_count, size_t success_metric) {
+  int solved = 0;
+  for (const auto& m : per_start_means(rollouts, metric_count)) solved += m.at(success_metric) >= 1.0 ? 1 : 0;
+  return solved;
+}
+
+void write_per_start_csv(const Rollouts& rollouts, const std::vector<MetricSpec>& metrics, const std::string& path) {
+  std::ostringstream csv;
+  csv << "start";
+  const size_t S = rollouts.starts.empty() ? 0 : rollouts.starts.front().size();
+  for (size_t k = 0; k < S; ++k) csv << ",state" << k;
+  csv << ",runs";
+  for (const auto& m : metrics) csv << ',' << m.name;
+  csv << '\n';
+  const auto means = per_start_means(rollouts, metrics.size());
+  for (size_t s = 0; s < rollouts.starts.size(); ++s) {
+    csv << s;
+    for (double v : rollouts.starts[s]) csv << ',' << v;
+    csv << ',' << rollouts.config.runs;
+    for (double v : means[s]) csv << ',' << v;
+    csv << '\n';
+  }
+  write_text_atomically(path, csv.str());
 }
 
 void write_rollouts(const Rollouts& ev, const std::vector<MetricSpec>& metrics, const std::string& json_path,

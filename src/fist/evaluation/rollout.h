@@ -46,6 +46,14 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
 // Per metric: each run's mean over its episodes, then their mean and spread (MetricSpread).
 EvaluationSummary summarize(const std::vector<EpisodeRecord>& episodes, int runs, const std::vector<MetricSpec>& metrics);
 
+// Each start's metrics, averaged over its runs: [start][metric].
+std::vector<std::vector<double>> per_start_means(const Rollouts& rollouts, size_t metric_count);
+// How many starts succeeded in every run: those whose mean of the metric at `success_metric`
+// (1 for a success, 0 for a failure) is 1.
+int solved_starts(const Rollouts& rollouts, size_t metric_count, size_t success_metric);
+// One row per start: its index, state and each metric's mean over its runs.
+void write_per_start_csv(const Rollouts& rollouts, const std::vector<MetricSpec>& metrics, const std::string& path);
+
 // The configuration, summary, start states and per-episode metrics as JSON, and one CSV row per
 // episode; an empty path skips that file.
 void write_rollouts(const Rollouts& rollouts, const std::vector<MetricSpec>& metrics, const std::string& json_path,

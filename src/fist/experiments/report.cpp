@@ -38,6 +38,17 @@ size_t protocol_index(const Task& task, const std::string& protocol) {
   throw Error("unknown protocol '" + protocol + "' of " + task.title() + " (expected one of: " + known + ")");
 }
 
+// "k/n": starts solved in every run over all seeds, of all seeds' starts.
+std::string solved_text(const MethodResult& m, size_t protocol) {
+  int solved = 0, starts = 0;
+  for (const auto& s : m.per_seed) {
+    if (s.at(protocol).solved_starts < 0) return "-";
+    solved += s.at(protocol).solved_starts;
+    starts += s.at(protocol).starts;
+  }
+  return std::to_string(solved) + "/" + std::to_string(starts);
+}
+
 // Whether `a` is better than `b` under `spec`.
 bool better(const MetricSpec& spec, double a, double b) { return spec.higher_is_better ? a > b : a < b; }
 
@@ -66,30 +77,41 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
     md += " " + results.front().reference_name + " " + metrics.front().label + " |";
     rule += "---|";
   }
+  const bool has_solved = !results.empty() && !results.front().methods.empty() &&
+                          results.front().methods.front().per_seed.front().front().solved_starts >= 0;
+  if (has_solved) {
+    md += " starts solved in every run |";
+    rule += "---|";
+  }
   md += " wall time of the last run |\n" + rule + "---|\n";
   for (const auto& r : results) {
     const MethodResult& shown = r.methods.front();
     for (size_t p = 0; p < protocols.size(); ++p) {
       md += "| " + r.variant + " | " + protocols[p].label + " | " + shown.method + " |";
       for (size_t q = 0; q < metrics.size(); ++q) {
-        const MetricValue& v = shown.per_seed.front().at(p).metrics.at(q);
-        md += " " + format(v.mean, v.spread, 2) + " | " + paper_text(paper, r.variant, shown.method, metrics[q].name) + " |";
+        const AcrossSeeds& a = shown.across(p, q);
+        md += " " + format(a.mean, a.std, metrics[q].decimals) + " | " +
+              paper_text(paper, r.variant, shown.method, metrics[q].name) + " |";
       }
       if (has_reference) md += " " + format(r.reference.at(p).metrics.front().mean, 2) + " |";
+      if (has_solved) md += " " + solved_text(shown, p) + " |";
       md += " " + format(r.wall_seconds, 0) + " s |\n";
     }
   }
   md += "\nBudget `" + budget.name + "`: " + std::to_string(budget.transitions) + " offline transitions, " +
         std::to_string(budget.skill_steps) + " skill pretraining steps, " + std::to_string(budget.distance_steps) +
         " distance steps, fine-tuning " + std::to_string(static_cast<int>(budget.finetune_epochs)) +
-        " epochs over the demos' windows (batch 128); " + std::to_string(budget.eval_starts) + " start states x " +
-        std::to_string(budget.eval_runs) + " runs, cap " + std::to_string(budget.max_steps) + " steps. ";
+        " epochs over the demos' windows (batch 128); every start runs " + std::to_string(budget.eval_runs) +
+        " times, capped at " + std::to_string(budget.max_steps) + " steps. ";
   for (const auto& p : protocols) md += p.description + " ";
-  md += "The table shows the first method's first seed; ";
-  for (const auto& m : metrics)
-    md += m.label + ": mean over runs +- " +
-          (m.spread == MetricSpread::StandardError ? "standard error" : "standard deviation") + " across runs; ";
-  md += "the wall time is that of the last `fist reproduce` run of the " + kind + ", cached stages taking no time.\n";
+  md += "A drawn protocol draws " + std::to_string(budget.eval_starts) +
+        " new starts for every evaluation seed (every method of a seed meets the same ones). The table shows the "
+        "first method: the mean across seeds +- the standard deviation of the seeds' means";
+  if (has_reference) md += "; the " + results.front().reference_name + " ran from the same starts";
+  if (has_solved) md += "; a start is solved when it succeeds in every run (all seeds' starts counted)";
+  md += "; the wall time is that of the last `fist reproduce` run of the " + kind +
+        ", cached stages taking no time. Per-start results: per_start.csv beside result.json, and each "
+        "method's starts.csv and rollouts picture.\n";
 
   bool several = false;
   for (const auto& r : results) several = several || r.methods.size() > 1 || r.methods.front().seeds.size() > 1;
@@ -105,6 +127,10 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
     md += " paper " + m.label + " |";
     rule += "---|";
   }
+  if (has_solved) {
+    md += " solved starts, " + protocols.front().label + " |";
+    rule += "---|";
+  }
   md += " time |\n" + rule + "---|\n";
   for (const auto& r : results) {
     for (const auto& m : r.methods) {
@@ -113,6 +139,7 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
         for (size_t q = 0; q < metrics.size(); ++q)
           md += " " + format(m.across(p, q).mean, m.across(p, q).std, metrics[q].decimals) + " |";
       for (const auto& q : metrics) md += " " + paper_text(paper, r.variant, m.method, q.name) + " |";
+      if (has_solved) md += " " + solved_text(m, 0) + " |";
       md += " " + (m.seconds > 0 ? std::to_string(std::lround(m.seconds)) + " s" : std::string("-")) + " |\n";
     }
   }

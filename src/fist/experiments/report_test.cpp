@@ -28,7 +28,7 @@ VariantResult left_with(const std::vector<MethodResult>& methods) {
   VariantResult r;
   r.task = "pointmaze";
   r.variant = "left";
-  r.protocols = {"random", "demos"};
+  r.protocols = {"random", "replay"};
   r.metrics = {"length", "success"};
   r.methods = methods;
   r.budget = "quick";
@@ -49,8 +49,7 @@ TEST(Report, VerdictsOnThePapersOrderingRespectTheSpreadAcrossSeeds) {
   const auto task = make_pointmaze_task();
   const Budget budget = task->budget("quick");
   auto verdict = [&](const MethodResult& bc) {
-    const std::string md = report_markdown(*task, {left_with({method("fist", 300, 10, 1.0), bc})}, budget, "r.png",
-                                           "demos");
+    const std::string md = report_markdown(*task, {left_with({method("fist", 300, 10, 1.0), bc})}, budget, "r.png", "replay");
     return line_of(md, "- left: FIST length");
   };
   EXPECT_EQ(verdict(method("bc", 900, 10, 0.7)),
@@ -67,7 +66,7 @@ TEST(Report, VerdictsOnThePapersOrderingRespectTheSpreadAcrossSeeds) {
 TEST(Report, ABaselineStrongerThanThePapersWeakensTheClaim) {
   const auto task = make_pointmaze_task();
   const std::string md = report_markdown(*task, {left_with({method("fist", 300, 0, 1.0), method("bc", 320, 0, 1.0)})},
-                                         task->budget("quick"), "r.png", "demos");
+                                         task->budget("quick"), "r.png", "replay");
   EXPECT_EQ(line_of(md, "- left, bc: length"),
             "- left, bc: length 320.0 against the paper's 1089.76: better than the paper's (a stronger baseline "
             "weakens the paper's claim)");
@@ -80,7 +79,7 @@ TEST(Report, UnknownProtocolIsNamed) {
     report_markdown(*task, {left_with({method("fist", 300, 0, 1.0)})}, task->budget("quick"), "r.png", "corners");
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown protocol 'corners' of PointMaze (expected one of: random, demos)"),
+    EXPECT_NE(std::string(e.what()).find("unknown protocol 'corners' of PointMaze (expected one of: random, replay)"),
               std::string::npos)
         << e.what();
   }

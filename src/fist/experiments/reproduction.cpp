@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -229,30 +231,90 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   VariantContext context(task, o, dir, data, demos, data_key, demos_key, stage);
 
   // 2. Every method and seed: train what it needs (shared stages once), evaluate under every
-  //    protocol. The start states are drawn once, from the base seed.
+  //    protocol. A drawn protocol draws its starts from the evaluation seed, so every seed meets
+  //    new starts and every method of a seed the same ones.
   const std::vector<EvaluationProtocol> protocols = task.protocols();
-  std::vector<std::vector<std::vector<double>>> starts;
-  int64_t max_batch = 0;
   const EvaluationScene scene = task.scene(o.variant);
-  for (const auto& p : protocols) {
-    starts.push_back(scene.starts(p.name, demos, o.budget.eval_starts, o.seed));
-    max_batch = std::max<int64_t>(max_batch, static_cast<int64_t>(starts.back().size()) * o.budget.eval_runs);
-  }
+  const std::string success_name = task.success_metric();
+  const size_t success = success_name.empty() ? metrics.size() : metric_index(metrics, success_name);
+  std::map<uint64_t, std::vector<std::vector<std::vector<double>>>> starts_of_seed;  // [seed][protocol]
+  auto starts_for = [&](uint64_t seed) -> const std::vector<std::vector<std::vector<double>>>& {
+    auto it = starts_of_seed.find(seed);
+    if (it == starts_of_seed.end()) {
+      std::vector<std::vector<std::vector<double>>> per_protocol;
+      for (const auto& p : protocols) per_protocol.push_back(scene.starts(p.name, demos, o.budget.eval_starts, seed));
+      it = starts_of_seed.emplace(seed, std::move(per_protocol)).first;
+    }
+    return it->second;
+  };
+  int64_t max_batch = 0;
+  for (const auto& s : starts_for(o.seed))
+    max_batch = std::max<int64_t>(max_batch, static_cast<int64_t>(s.size()) * o.budget.eval_runs);
   auto evaluate = [&](BatchPolicy& policy, size_t p, uint64_t seed, Progress* progress) {
     RolloutConfig rc;
     rc.runs = o.budget.eval_runs;
     rc.max_steps = o.budget.max_steps;
     rc.seed = seed;
-    return run_rollouts(scene.environment, scene.scorer, metrics, policy, starts[p], rc, progress);
+    Rollouts r = run_rollouts(scene.environment, scene.scorer, metrics, policy, starts_for(seed)[p], rc, progress);
+    if (success < metrics.size()) r.summary.solved_starts = solved_starts(r, metrics.size(), success);
+    return r;
   };
+  auto suffix_of = [&](size_t p) { return p == 0 ? std::string() : "_" + protocols[p].name; };
+  // Per protocol, seed and start: the reference's and every method's per-start means, for the
+  // per-start table.
+  struct StartRows {
+    std::vector<std::string> columns;
+    std::map<std::pair<uint64_t, size_t>, std::vector<double>> values;  // (seed, start) -> columns
+  };
+  std::vector<StartRows> per_start(protocols.size());
+  auto add_per_start = [&](size_t p, uint64_t seed, const std::string& who, const Rollouts& r) {
+    StartRows& rows = per_start[p];
+    if (seed == o.seed)
+      for (const auto& m : metrics) rows.columns.push_back(who + ":" + m.name);
+    const auto means = per_start_means(r, metrics.size());
+    for (size_t s = 0; s < means.size(); ++s) {
+      auto& row = rows.values[{seed, s}];
+      row.insert(row.end(), means[s].begin(), means[s].end());
+    }
+  };
+  std::vector<uint64_t> seeds;
+  for (int k = 0; k < o.seeds; ++k) seeds.push_back(o.seed + static_cast<uint64_t>(k));
+
+  // The task's reference policy first, from every seed's starts, for scale: its summary pools the
+  // episodes of all seeds.
+  if (scene.reference) {
+    const auto reference = scene.reference(max_batch);
+    result.reference_name = scene.reference_name;
+    for (size_t p = 0; p < protocols.size(); ++p) {
+      Rollouts pooled;
+      for (const uint64_t seed : seeds) {
+        const Rollouts r = evaluate(*reference, p, seed, nullptr);
+        const std::string out = out_dir + "/reference/seed" + std::to_string(seed);
+        fs::create_directories(out);
+        write_rollouts(r, metrics, out + "/eval" + suffix_of(p) + ".json", out + "/eval" + suffix_of(p) + ".csv");
+        add_per_start(p, seed, "reference", r);
+        const int offset = static_cast<int>(pooled.starts.size());
+        for (EpisodeRecord e : r.episodes) {
+          e.start += offset;
+          e.observations.clear();
+          pooled.episodes.push_back(std::move(e));
+        }
+        pooled.starts.insert(pooled.starts.end(), r.starts.begin(), r.starts.end());
+        pooled.config = r.config;
+      }
+      pooled.summary = summarize(pooled.episodes, o.budget.eval_runs, metrics);
+      pooled.summary.starts = static_cast<int>(pooled.starts.size());
+      if (success < metrics.size()) pooled.summary.solved_starts = solved_starts(pooled, metrics.size(), success);
+      result.reference.push_back(pooled.summary);
+    }
+  }
   for (const auto& name : o.methods) {
     const Method& method = find_method(methods, name);
     MethodResult mr;
     mr.method = name;
     mr.description = method.description;
     const auto t_method = std::chrono::steady_clock::now();
-    for (int k = 0; k < o.seeds; ++k) {
-      const uint64_t seed = o.seed + static_cast<uint64_t>(k);
+    for (const uint64_t seed : seeds) {
       context.set_seed(seed);
       auto policy = method.make(context, max_batch);
       const std::string out = out_dir + "/" + name + "/seed" + std::to_string(seed);
@@ -260,12 +322,15 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
       std::vector<EvaluationSummary> summaries;
       stage("evaluation: " + name + " seed " + std::to_string(seed), [&] {
         for (size_t p = 0; p < protocols.size(); ++p) {
-          const std::string suffix = p == 0 ? "" : "_" + protocols[p].name;
+          const std::string suffix = suffix_of(p);
           Progress progress("evaluate " + name + " (" + protocols[p].label + ")",
-                            static_cast<int64_t>(starts[p].size()) * o.budget.eval_runs, "episodes", o.progress);
+                            static_cast<int64_t>(starts_for(seed)[p].size()) * o.budget.eval_runs, "episodes",
+                            o.progress);
           const Rollouts r = evaluate(*policy, p, seed, &progress);
           progress.finish();
           write_rollouts(r, metrics, out + "/eval" + suffix + ".json", out + "/eval" + suffix + ".csv");
+          write_per_start_csv(r, metrics, out + "/starts" + suffix + ".csv");
+          add_per_start(p, seed, name, r);
           scene.render(demos, r, name + " on " + task.title() + " " + o.variant + ", " + protocols[p].label,
                        out + "/rollouts" + suffix + ".png");
           summaries.push_back(r.summary);
@@ -279,17 +344,22 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     fill_across_seeds(mr);
     result.methods.push_back(mr);
   }
-  // 3. The task's reference policy from the same starts, for scale.
-  if (scene.reference) {
-    const auto reference = scene.reference(max_batch);
-    result.reference_name = scene.reference_name;
-    for (size_t p = 0; p < protocols.size(); ++p) {
-      const Rollouts r = evaluate(*reference, p, o.seed, nullptr);
-      const std::string suffix = p == 0 ? "" : "_" + protocols[p].name;
-      write_rollouts(r, metrics, out_dir + "/eval_reference" + suffix + ".json",
-                     out_dir + "/eval_reference" + suffix + ".csv");
-      result.reference.push_back(r.summary);
+
+  // 3. The per-start table of every protocol: one row per seed and start, this run's methods.
+  for (size_t p = 0; p < protocols.size(); ++p) {
+    std::ostringstream csv;
+    csv << "seed,start";
+    const size_t state_size = starts_for(o.seed)[p].empty() ? 0 : starts_for(o.seed)[p].front().size();
+    for (size_t k = 0; k < state_size; ++k) csv << ",state" << k;
+    for (const auto& c : per_start[p].columns) csv << ',' << c;
+    csv << '\n';
+    for (const auto& [key, values] : per_start[p].values) {
+      csv << key.first << ',' << key.second;
+      for (double v : starts_for(key.first)[p].at(key.second)) csv << ',' << v;
+      for (double v : values) csv << ',' << v;
+      csv << '\n';
     }
+    write_text_atomically(out_dir + "/per_start" + suffix_of(p) + ".csv", csv.str());
   }
 
   // 4. result.json: this run's methods, plus those of an earlier run of the same settings.

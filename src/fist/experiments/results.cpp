@@ -39,7 +39,7 @@ const MethodResult* VariantResult::find(const std::string& method) const {
 namespace {
 
 nlohmann::json summary_json(const EvaluationSummary& s, const std::vector<std::string>& metrics) {
-  nlohmann::json j = {{"episodes", s.episodes}};
+  nlohmann::json j = {{"episodes", s.episodes}, {"starts", s.starts}, {"solved_starts", s.solved_starts}};
   for (size_t m = 0; m < metrics.size(); ++m)
     j[metrics[m]] = {{"mean", s.metrics.at(m).mean}, {"spread", s.metrics.at(m).spread}};
   return j;
@@ -48,6 +48,8 @@ nlohmann::json summary_json(const EvaluationSummary& s, const std::vector<std::s
 EvaluationSummary summary_from(const nlohmann::json& j, const std::vector<std::string>& metrics) {
   EvaluationSummary s;
   s.episodes = j.at("episodes").get<int>();
+  s.starts = j.value("starts", 0);
+  s.solved_starts = j.value("solved_starts", -1);
   for (const auto& m : metrics) s.metrics.push_back({j.at(m).at("mean").get<double>(), j.at(m).at("spread").get<double>()});
   return s;
 }

@@ -34,7 +34,7 @@ struct Budget {
   int64_t distance_steps = 0;         // distance pretraining steps
   double finetune_epochs = 50;        // skill fine-tuning over the demos' windows
   int64_t distance_finetune_steps = 0;
-  int eval_starts = 10, eval_runs = 10;
+  int eval_starts = 50, eval_runs = 5;  // a drawn protocol's starts per evaluation seed; runs of each start
   int max_steps = 2000;               // episode cap
 };
 
@@ -116,6 +116,9 @@ class Task {
   // The metric the report's bar chart shows (normalised as the paper's figure), and the protocol
   // the report compares with the paper's numbers by default.
   virtual std::string chart_metric() const = 0;
+  // The metric that is 1 for a successful episode and 0 otherwise ("" when the task has none): a
+  // start is solved when it succeeds in every run, and the rollouts' pictures mark the others.
+  virtual std::string success_metric() const { return ""; }
   virtual std::string report_protocol() const { return protocols().front().name; }
 
   virtual std::vector<PaperNumber> paper_numbers() const = 0;

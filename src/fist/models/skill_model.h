@@ -50,7 +50,7 @@ struct SkillModelConfig {
   double lstm_forget_bias = 1.0;
   double beta = 1e-2;  // weight of KL(q_phi || N(0, I))
   PriorLoss prior_loss = PriorLoss::DetachedNll;
-  LatentReduction latent_reduction = LatentReduction::Sum;
+  LatentReduction latent_reduction = LatentReduction::Mean;  // the authors' form
 
   // The authors' PointMaze / AntMaze shapes (E 32, 3 decoder blocks, beta 1e-2).
   static SkillModelConfig maze(int64_t state_dim, int64_t action_dim);

@@ -170,7 +170,7 @@ TEST(SkillModel, LossTermsFollowTheirDefinitions) {
 
 // For a known posterior N(0.5, e^-0.4) and inverse model N(0.3, e^0.2) in each of the 10 latent
 // dimensions, the terms take their closed forms: per dimension (the authors' mean over dimensions)
-// with latent_reduction mean, 10x that (the sum) by default.
+// by default, 10x that with latent_reduction sum.
 TEST(SkillModel, KlAndPriorTermsReduceOverLatentDimensionsAsSet) {
   const int64_t B = 4, Z = 10;
   SkillForward out;
@@ -181,9 +181,11 @@ TEST(SkillModel, KlAndPriorTermsReduceOverLatentDimensionsAsSet) {
   const SkillBatch batch{torch::zeros({B, 11, 4}), torch::zeros({B, 10, 2})};
   const double kl_per_dim = 0.5 * (std::exp(-0.4) + 0.25 - 1.0) + 0.2;  // 0.5 (sigma^2 + mu^2 - 1) - log sigma
   const double nll_per_dim = 0.5 * std::log(2 * M_PI) + 0.1 + 0.5 * std::pow((0.7 - 0.3) / std::exp(0.1), 2);
+  EXPECT_EQ(SkillModelConfig::maze(4, 2).latent_reduction, LatentReduction::Mean);
+  EXPECT_EQ(SkillModelConfig::kitchen(60, 9).latent_reduction, LatentReduction::Mean);
   for (const auto reduction : {LatentReduction::Mean, LatentReduction::Sum}) {
     SkillModelConfig c = SkillModelConfig::maze(4, 2);
-    c.latent_reduction = reduction;
+    if (reduction == LatentReduction::Sum) c.latent_reduction = reduction;
     SkillModel model(c);
     const auto l = model->loss(batch, out);
     const double dims = reduction == LatentReduction::Mean ? 1.0 : static_cast<double>(Z);

@@ -39,9 +39,14 @@ Method action_method(std::string name, std::string description, bool goal_condit
                                                     LookupDistance::Learned, export_distance_encoder(*distance),
                                                     max_batch);
             }
+            // Actions are sampled from the Gaussian, as the authors' baselines act (docs/design.md).
+            ActionAgentOptions act;
+            act.sample = true;
+            act.log_sigma_min = static_cast<float>(policy->config().log_sigma_min);
+            act.log_sigma_max = static_cast<float>(policy->config().log_sigma_max);
             return std::unique_ptr<BatchPolicy>(std::make_unique<ActionAgent>(
                 export_action_policy(*policy), c.demos().observation_dim(), c.demos().action_dim(), std::move(lookup),
-                max_batch));
+                max_batch, act));
           }};
 }
 

@@ -38,7 +38,7 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
                      const MazePlotOptions& options, const std::string& path) {
   const int s = std::max(8, options.cell_pixels);
   const int title_h = options.title.empty() ? 0 : 28;
-  const int legend_rows = static_cast<int>(layers.size()) + (options.shaded_cells.empty() ? 0 : 1);
+  const int legend_rows = static_cast<int>(layers.size() + options.markers.size()) + (options.shaded_cells.empty() ? 0 : 1);
   const int legend_h = legend_rows == 0 ? 0 : 22 * legend_rows + 8;
   const int width = layout.cols() * s, height = title_h + layout.rows() * s + legend_h;
   std::unique_ptr<cairo_surface_t, void (*)(cairo_surface_t*)> owned(
@@ -95,6 +95,23 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
         cairo_stroke(cr);
       }
   }
+  auto marker = [&](const PointMarkers& m, double cx, double cy) {
+    const double r = s * 0.16;
+    cairo_set_source_rgba(cr, m.rgba[0], m.rgba[1], m.rgba[2], m.rgba[3]);
+    if (m.cross) {
+      cairo_set_line_width(cr, 3.0);
+      cairo_move_to(cr, cx - r, cy - r);
+      cairo_line_to(cr, cx + r, cy + r);
+      cairo_move_to(cr, cx - r, cy + r);
+      cairo_line_to(cr, cx + r, cy - r);
+      cairo_stroke(cr);
+    } else {
+      cairo_arc(cr, cx, cy, r * 0.8, 0, 2 * M_PI);
+      cairo_fill(cr);
+    }
+  };
+  for (const auto& m : options.markers)
+    for (const auto& p : m.points) marker(m, f.px(p[1]), f.py(p[0]));
   for (const auto& t : options.targets) {
     star(cr, f.px(t[1]), f.py(t[0]), s * 0.3);
     cairo_set_source_rgb(cr, 0.95, 0.75, 0.1);
@@ -121,6 +138,14 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
     cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
     cairo_move_to(cr, 48, y);
     const std::string text = layer.label + " (" + std::to_string(layer.paths.size()) + ")";
+    cairo_show_text(cr, text.c_str());
+    y += 22;
+  }
+  for (const auto& m : options.markers) {
+    marker(m, 25, y - 4);
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_move_to(cr, 48, y);
+    const std::string text = m.label + " (" + std::to_string(m.points.size()) + ")";
     cairo_show_text(cr, text.c_str());
     y += 22;
   }

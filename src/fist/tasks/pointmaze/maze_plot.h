@@ -20,6 +20,14 @@ struct TrajectoryLayer {
   bool mark_ends = false;   // a dot at each start, a ring at each end
 };
 
+// Points drawn over the trajectories: dots, or crosses (e.g. the start states that failed).
+struct PointMarkers {
+  std::string label;
+  std::vector<std::array<double, 2>> points;  // qpos (x, y)
+  std::array<double, 4> rgba{0.1, 0.6, 0.2, 1.0};
+  bool cross = false;
+};
+
 struct MazePlotOptions {
   int cell_pixels = 48;
   std::string title;
@@ -27,6 +35,7 @@ struct MazePlotOptions {
   // Free cells drawn tinted and hatched: e.g. the cells a blocked layout removes from the skill data.
   std::vector<MazeCell> shaded_cells;
   std::string shaded_label = "blocked in the offline data";
+  std::vector<PointMarkers> markers;
 };
 
 void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer>& layers,

@@ -147,8 +147,9 @@ class PointMazeTask final : public Task {
   std::vector<EvaluationProtocol> protocols() const override {
     return {{"random", "random starts",
              "'random starts' are uniform free cells (outside the target's cell) drawn from the seed."},
-            {"demos", "demos' starts",
-             "'demos' starts' are the demonstrations' own first states, which replay a memorised demo."}};
+            {"replay", "demos' starts (replay)",
+             "'demos' starts (replay)' are the demonstrations' own first states: following a memorised demo from "
+             "where it began, a far easier test that is not the paper's protocol."}};
   }
   std::vector<SceneOption> scene_options() const override {
     return {{"layout", "maze the evaluation runs in (a built-in name or a layout file; default large)"},
@@ -162,8 +163,7 @@ class PointMazeTask final : public Task {
     return {length, success};
   }
   std::string chart_metric() const override { return "length"; }
-  // The demos' starts, as the results so far have been read against the paper.
-  std::string report_protocol() const override { return "demos"; }
+  std::string success_metric() const override { return "success"; }
 
   std::vector<PaperNumber> paper_numbers() const override {
     if (!config_.paper_numbers) return {};
@@ -243,8 +243,8 @@ EvaluationScene PointMazeTask::scene(const std::string& variant, const std::map<
   s.scorer = [target] { return std::unique_ptr<EpisodeScorer>(std::make_unique<MazeScorer>(target)); };
   s.starts = [maze, target](const std::string& protocol, const Dataset& demos, int count, uint64_t seed) {
     if (protocol == "random") return maze_random_starts(maze, MazeLayout::cell_of(target[0], target[1]), count, seed);
-    if (protocol == "demos") return maze_demo_starts(demos);
-    throw Error("unknown PointMaze protocol '" + protocol + "' (expected random or demos)");
+    if (protocol == "replay") return maze_demo_starts(demos);
+    throw Error("unknown PointMaze protocol '" + protocol + "' (expected random or replay)");
   };
   s.reference_name = "waypoint oracle";
   s.reference = [maze, target](int64_t max_batch) {
@@ -268,6 +268,13 @@ EvaluationScene PointMazeTask::scene(const std::string& variant, const std::map<
     for (const auto& c : maze.free_cells())
       if (data_layout.is_wall(c.row, c.col)) plot.shaded_cells.push_back(c);
     plot.shaded_label = "walled off in the offline data (" + data_layout.name() + ")";
+    // Every start: a dot where it succeeded in every run, a cross where it failed in some.
+    PointMarkers solved{"starts solved in every run", {}, {0.1, 0.45, 0.85, 1.0}, false};
+    PointMarkers failed{"starts failed in some run", {}, {0.85, 0.1, 0.1, 1.0}, true};
+    const auto means = per_start_means(rollouts, rollouts.summary.metrics.size());
+    for (size_t k = 0; k < rollouts.starts.size(); ++k)
+      (means[k].at(1) >= 1.0 ? solved : failed).points.push_back({rollouts.starts[k][0], rollouts.starts[k][1]});
+    plot.markers = {solved, failed};
     render_maze_png(maze,
                     {{"demonstrations", episode_paths(demos, split_episodes(demos), 100), {0.85, 0.2, 0.15, 0.9}, 2.4, true},
                      {"rollouts (run 0)", paths, {0.1, 0.55, 0.3, 0.85}, 1.8, true}},
@@ -276,9 +283,10 @@ EvaluationScene PointMazeTask::scene(const std::string& variant, const std::map<
   return s;
 }
 
-// The PointMaze-only claims, from the demos' starts: the limitation table (skills from very noisy
-// data imitate with longer episodes), and FIST's length over FIST (oracle)'s from the same starts,
-// which compares with the paper's without its (unpublished) start states.
+// The PointMaze-only claims, from random starts (the fair analogue of the paper's fixed starts): the
+// limitation table (skills from very noisy data imitate with longer episodes), and FIST's length
+// over FIST (oracle)'s from the same starts, which compares with the paper's without its
+// (unpublished) start states.
 std::string PointMazeTask::paper_checks(const std::vector<VariantResult>& results) const {
   std::string md;
   if (!config_.paper_numbers) return md;
@@ -288,32 +296,31 @@ std::string PointMazeTask::paper_checks(const std::vector<VariantResult>& result
     const MethodResult* fist = r.find("fist");
     const PaperNumber* paper_fist_length = paper_number(paper, r.variant, "fist", "length");
     if (!fist || !paper_fist_length) continue;
-    // The oracle ratio and the noisy-data study are read from the demos' starts, as the paper's.
-    const size_t demos = static_cast<size_t>(std::find(r.protocols.begin(), r.protocols.end(), "demos") - r.protocols.begin());
+    const size_t random = static_cast<size_t>(std::find(r.protocols.begin(), r.protocols.end(), "random") - r.protocols.begin());
     const size_t length = metric_index(metrics(), "length"), success = metric_index(metrics(), "success");
-    if (demos >= r.protocols.size()) continue;
+    if (random >= r.protocols.size()) continue;
     const double paper_fist = paper_fist_length->value;
     const MethodResult* noisy = r.find("fist-noisy-data");
     const PaperNumber* paper_noisy = paper_number(paper, r.variant, "fist-noisy-data", "length");
     if (noisy && paper_noisy) {
-      const bool longer = noisy->across(demos, length).mean > fist->across(demos, length).mean;
+      const bool longer = noisy->across(random, length).mean > fist->across(random, length).mean;
       std::snprintf(line, sizeof line,
-                    "- %s: FIST on noisy skill data takes %.1f steps (success %.2f) against FIST's %.1f, demos' "
+                    "- %s: FIST on noisy skill data takes %.1f steps (success %.2f) against FIST's %.1f, random "
                     "starts; the paper: %.2f against %.2f%s\n",
-                    r.variant.c_str(), noisy->across(demos, length).mean, noisy->across(demos, success).mean,
-                    fist->across(demos, length).mean, paper_noisy->value, paper_fist,
+                    r.variant.c_str(), noisy->across(random, length).mean, noisy->across(random, success).mean,
+                    fist->across(random, length).mean, paper_noisy->value, paper_fist,
                     longer ? ", longer as the paper found" : ": not longer here, which disagrees with the paper");
       md += line;
     }
     const MethodResult* oracle = r.find("fist-oracle");
     const PaperNumber* paper_oracle_length = paper_number(paper, r.variant, "fist-oracle", "length");
-    if (oracle && paper_oracle_length && oracle->across(demos, success).mean >= 0.5 &&
-        fist->across(demos, success).mean >= 0.5) {
+    if (oracle && paper_oracle_length && oracle->across(random, success).mean >= 0.5 &&
+        fist->across(random, success).mean >= 0.5) {
       const double paper_oracle = paper_oracle_length->value;
-      const double f = fist->across(demos, length).mean, o = oracle->across(demos, length).mean;
+      const double f = fist->across(random, length).mean, o = oracle->across(random, length).mean;
       const double ours = f / o, theirs = paper_fist / paper_oracle;
       std::snprintf(line, sizeof line,
-                    "- %s: FIST takes %.2fx the steps of FIST (oracle) from the demos' starts (%.1f / %.1f); the "
+                    "- %s: FIST takes %.2fx the steps of FIST (oracle) from the same random starts (%.1f / %.1f); the "
                     "paper's FIST %.2fx (%.2f / %.2f)%s\n",
                     r.variant.c_str(), ours, f, o, theirs, paper_fist, paper_oracle,
                     ours <= theirs ? ": as close to the oracle as the paper's, or closer"

@@ -61,8 +61,9 @@ TEST(PointMazeTask, RunsEveryStageAndCachesThemOnRerun) {
   ASSERT_EQ(first.stages.size(), 7u);
   for (const auto& s : first.stages) EXPECT_FALSE(s.cached) << s.stage;
   for (const char* f : {"data.h5", "demos.h5", "result.json", "fist/seed0/eval.csv", "fist/seed0/eval.json",
-                        "fist/seed0/eval_demos.json", "fist/seed0/rollouts.png", "fist/seed0/rollouts_demos.png",
-                        "eval_reference.json", "eval_reference_demos.json"})
+                        "fist/seed0/eval_replay.json", "fist/seed0/rollouts.png", "fist/seed0/rollouts_replay.png",
+                        "fist/seed0/starts.csv", "reference/seed0/eval.json", "reference/seed0/eval_replay.json",
+                        "per_start.csv", "per_start_replay.csv"})
     EXPECT_TRUE(std::filesystem::exists(first.directory + "/" + f)) << f;
   EXPECT_EQ(first.methods.front().per_seed.front().at(0).episodes, 4);  // 2 random starts x 2 runs
   EXPECT_EQ(first.reference_name, "waypoint oracle");
@@ -71,10 +72,44 @@ TEST(PointMazeTask, RunsEveryStageAndCachesThemOnRerun) {
   for (const auto& s : second.stages)
     if (s.stage.rfind("evaluation", 0) != 0) EXPECT_TRUE(s.cached) << s.stage;
   EXPECT_EQ(metric(second, "fist", "random", "length"), metric(first, "fist", "random", "length"));  // deterministic
-  EXPECT_EQ(metric(second, "fist", "demos", "length"), metric(first, "fist", "demos", "length"));
+  EXPECT_EQ(metric(second, "fist", "replay", "length"), metric(first, "fist", "replay", "length"));
   const std::string md = results_markdown(paper_task(), {second}, o.budget);
   EXPECT_NE(md.find("| bottom | random starts | fist |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 359.82 +- 3.62 |"), std::string::npos) << md;  // the paper's FIST length beside ours
+  std::filesystem::remove_all(o.work_dir);
+}
+
+// Random starts are drawn anew for every evaluation seed (every method of a seed meets the same
+// ones), are never the demos' first states, and the per-start table lists each of them.
+TEST(PointMazeTask, RandomStartsDifferBetweenSeedsAndFromTheDemos) {
+  ReproductionOptions o = smoke_options(paper_task(), "left", "repro_starts");
+  o.methods = {"fist", "spirl"};
+  o.seeds = 2;
+  o.budget.eval_starts = 6;
+  const auto r = reproduce_variant(paper_task(), o);
+  auto starts_of = [&](const std::string& method, int seed, const std::string& suffix) {
+    const auto j = nlohmann::json::parse(
+        read_text_file(r.directory + "/" + method + "/seed" + std::to_string(seed) + "/eval" + suffix + ".json"));
+    return j.at("start_states").get<std::vector<std::vector<double>>>();
+  };
+  const auto seed0 = starts_of("fist", 0, ""), seed1 = starts_of("fist", 1, "");
+  ASSERT_EQ(seed0.size(), 6u);
+  ASSERT_EQ(seed1.size(), 6u);
+  EXPECT_NE(seed0, seed1);
+  for (const auto& s : seed0) EXPECT_EQ(std::count(seed1.begin(), seed1.end(), s), 0);
+  EXPECT_EQ(starts_of("spirl", 1, ""), seed1);  // the same starts for every method of a seed
+  const auto demo_starts = starts_of("fist", 0, "_replay");
+  EXPECT_EQ(starts_of("fist", 1, "_replay"), demo_starts);  // replay: the demos' own first states
+  for (const auto& seed : {seed0, seed1})
+    for (const auto& s : seed) EXPECT_EQ(std::count(demo_starts.begin(), demo_starts.end(), s), 0);
+  // The per-start table: a header and one row per seed and start, with the reference and both methods.
+  const std::string table = read_text_file(r.directory + "/per_start.csv");
+  EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), 13);
+  EXPECT_NE(table.find("reference:success,fist:length,fist:success,spirl:length"), std::string::npos) << table;
+  const EvaluationSummary& s = r.find("fist")->per_seed.at(1).at(0);
+  EXPECT_EQ(s.starts, 6);
+  EXPECT_GE(s.solved_starts, 0);
+  EXPECT_LE(s.solved_starts, 6);
   std::filesystem::remove_all(o.work_dir);
 }
 
@@ -183,14 +218,14 @@ TEST(PointMazeTask, ReportComesFromTheResultFilesAndNamesTheMethodShown) {
   ASSERT_EQ(read.size(), 1u);
   ASSERT_EQ(read[0].methods.size(), 2u);
   EXPECT_EQ(read[0].methods[0].method, "spirl");
-  EXPECT_EQ(metric(read[0], "bc", "demos", "length"), metric(run, "bc", "demos", "length"));
-  const std::string md = report_markdown(paper_task(), read, o.budget, "results.png", "demos");
+  EXPECT_EQ(metric(read[0], "bc", "replay", "length"), metric(run, "bc", "replay", "length"));
+  const std::string md = report_markdown(paper_task(), read, o.budget, "results.png", "replay");
   EXPECT_NE(md.find("| left | random starts | spirl |"), std::string::npos) << md;
   EXPECT_EQ(md.find("| left | random starts | fist |"), std::string::npos) << md;
   EXPECT_NE(md.find("| left | bc | 1 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 1089.76 | 0.74 |"), std::string::npos) << md;  // the paper's BC+FT beside ours
   const std::string png = o.work_dir + "/results.png";
-  render_report_png(paper_task(), read, "demos", png);
+  render_report_png(paper_task(), read, "replay", png);
   EXPECT_GT(std::filesystem::file_size(png), 1000u);
   std::filesystem::remove_all(o.work_dir);
 }
