@@ -19,7 +19,10 @@ DenseNetwork linear_gaussian() {
 }  // namespace
 
 TEST(ActionAgent, ActsWithTheMeanUnlessSampling) {
-  ActionAgent agent(linear_gaussian(), 2, 2, nullptr, 1);
+  EXPECT_TRUE(ActionAgentOptions{}.sample);  // the authors' baselines sample by default
+  ActionAgentOptions mean;
+  mean.sample = false;
+  ActionAgent agent(linear_gaussian(), 2, 2, nullptr, 1, mean);
   agent.reset(0, 3);
   const double obs[2] = {0.25, 0.75};
   double a[2];

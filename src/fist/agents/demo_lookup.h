@@ -7,11 +7,10 @@
 #include <vector>
 
 #include "fist/agents/dense_network.h"
+#include "fist/agents/nearest_states.h"
 #include "fist/data/dataset.h"
 
 namespace fist {
-
-enum class LookupDistance { Learned, Euclidean };
 
 class DemoLookup {
  public:
@@ -19,29 +18,31 @@ class DemoLookup {
   DemoLookup(const Dataset& demos, const std::vector<Episode>& demo_episodes, int64_t horizon,
              LookupDistance distance, DenseNetwork encoder, int64_t max_batch);
 
-  int64_t state_dim() const { return state_dim_; }
+  int64_t state_dim() const { return pool_.state_dim(); }
   int64_t horizon() const { return horizon_; }
-  LookupDistance distance() const { return distance_; }
-  int64_t size() const { return pool_size_; }
-  // Pooled indices of the states nearest to `n` float states [n, S] (n <= max_batch).
-  void nearest(int64_t n, const float* states, int64_t* indices);
+  LookupDistance distance() const { return pool_.distance(); }
+  int64_t size() const { return pool_.size(); }
+  // Pooled indices of the states nearest to `n` float states [n, S] (n <= max_batch); with
+  // `squared`, their squared distances too.
+  void nearest(int64_t n, const float* states, int64_t* indices, float* squared = nullptr) {
+    pool_.nearest(n, states, indices, squared);
+  }
   // The same for one double state.
   int64_t nearest(const double* state);
   // The pooled index H steps after `index` within its demo, clamped to the demo's last state.
   int64_t lookahead_index(int64_t index) const { return lookahead_[static_cast<size_t>(index)]; }
-  const float* state(int64_t index) const { return pool_.data() + index * state_dim_; }
+  // Steps from pooled state `index` to the end of its demo.
+  int64_t steps_to_end(int64_t index) const { return steps_to_end_[static_cast<size_t>(index)]; }
+  const float* state(int64_t index) const { return pool_.state(index); }
+  const NearestStates& pool() const { return pool_; }
 
  private:
-  int64_t nearest_embedded(const float* query) const;
+  static std::vector<float> pooled_states(const Dataset& demos, const std::vector<Episode>& demo_episodes);
 
-  int64_t state_dim_, horizon_, max_batch_, pool_size_ = 0, embed_dim_ = 0;
-  LookupDistance distance_;
-  DenseNetwork encoder_;
-  std::vector<float> pool_;         // [P, S] demo states
-  std::vector<float> pool_blocks_;  // look-up vectors block-major [P/64][E][64], for the vectorised scan
-  std::vector<float> pool_norms_;   // [P rounded up to 64] squared norms; +inf for the padding
-  std::vector<int64_t> lookahead_;  // [P]
-  std::vector<float> query_, embedded_, scratch_;
+  int64_t horizon_;
+  std::vector<int64_t> lookahead_, steps_to_end_;  // [P]
+  NearestStates pool_;
+  std::vector<float> query_;
 };
 
 }  // namespace fist

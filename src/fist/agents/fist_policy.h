@@ -77,6 +77,8 @@ class FistPolicy final : public BatchPolicy {
   const float* demo_state(int64_t index) const { return lookup_->state(index); }
   int64_t demo_state_count() const { return lookup_->size(); }
   const FistPolicyOptions& options() const { return options_; }
+  int64_t state_dim() const { return state_dim_; }
+  int64_t action_dim() const { return action_dim_; }
 
  private:
   // Marks the slots among 0..n-1 whose skill is due for re-selection; returns how many.

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "fist/agents/export_networks.h"
+#include "fist/agents/from_anywhere_policy.h"
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
 #include "fist/common/error.h"
@@ -43,6 +44,13 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("seed", "0", "seed of the start states and of the policy's sampling")
       .option("horizon", "10", "look-ahead H along the demo")
       .option("reselect", "1", "env steps between skill re-selections (k)")
+      .option("plan-data", "",
+              "offline data (HDF5): FIST from anywhere, planning over it toward the demos where no demo state is "
+              "within a skill (beyond the paper)")
+      .option("plan-distance", "euclidean", "the plan graph's distance: euclidean or learned (with --plan-data)")
+      .option("plan-skills", "", "skill model that acts off the demos, along the plan (default: --skills; the "
+              "pretrained one knows all the data)")
+      .option("plan-nodes", "20000", "offline-data states the plan's graph keeps (with --plan-data)")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
       .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
@@ -90,8 +98,40 @@ int evaluate_task(const Task& task, const Argv& argv) {
       if (args.str("distance-model").empty()) throw Error("--lookup learned needs --distance-model MODEL");
       distance = load_distance_model(args.str("distance-model"));
     }
-    policy = std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
-                                          split_episodes(demos), o);
+    auto fist = std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
+                                             split_episodes(demos), o);
+    if (args.str("plan-data").empty()) {
+      policy = std::move(fist);
+    } else {
+      const Dataset data = read_dataset(args.str("plan-data"));
+      ReplayGraphOptions g;
+      g.horizon = o.horizon;
+      g.max_nodes = args.integer("plan-nodes");
+      g.seed = args.seed("seed");
+      const LookupDistance plan_distance =
+          args.str("plan-distance") == "euclidean" ? LookupDistance::Euclidean : LookupDistance::Learned;
+      if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
+        throw Error("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
+      if (plan_distance == LookupDistance::Learned && !distance)
+        throw Error("--plan-distance learned needs --distance-model MODEL");
+      auto graph = std::make_unique<ReplayGraph>(data, split_episodes(data), demos, split_episodes(demos), plan_distance,
+                                                 distance ? export_distance_encoder(*distance) : DenseNetwork{}, g,
+                                                 batch);
+      std::fprintf(stderr, "plan graph: %lld nodes (%lld from the data), %lld links\n",
+                   static_cast<long long>(graph->size()), static_cast<long long>(graph->offline_nodes()),
+                   static_cast<long long>(graph->link_count()));
+      const float near = median_squared_distance(data, split_episodes(data), o.distance,
+                                                 distance ? export_distance_encoder(*distance) : DenseNetwork{},
+                                                 o.horizon, g.calibration_pairs, g.seed);
+      std::unique_ptr<FistPolicy> off_demo;
+      if (!args.str("plan-skills").empty()) {
+        auto plan_model = load_skill_model(args.str("plan-skills"));
+        off_demo = std::make_unique<FistPolicy>(export_fist_networks(*plan_model, distance ? distance.get() : nullptr),
+                                                demos, split_episodes(demos), o);
+      }
+      policy = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph), near);
+      who = "FIST from anywhere";
+    }
   }
   const auto metrics = task.metrics();
   Progress progress("evaluate", batch, "episodes", !args.is_set("quiet"));

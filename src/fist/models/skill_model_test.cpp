@@ -144,6 +144,7 @@ TEST(SkillModel, LossTermsFollowTheirDefinitions) {
     SkillModelConfig c = SkillModelConfig::maze(4, 2);
     c.prior_loss = kind;
     c.with_state_prior = true;
+    c.latent_reduction = LatentReduction::Sum;  // the sums written out below (the mean: the next test)
     SkillModel model(c);
     const auto batch = random_batch(8, 10, 4, 2);
     const auto out = model->forward(batch);

@@ -47,7 +47,9 @@ TEST(ActionPolicyTrainer, LikelihoodRisesAndTheAgentActsWithTheMean) {
   EXPECT_TRUE(train_action_policy(data, c, dir).from_cache);
 
   auto model = load_action_policy(first.model_path);
-  ActionAgent agent(export_action_policy(*model), 4, 2, nullptr, 3);
+  ActionAgentOptions mean;
+  mean.sample = false;
+  ActionAgent agent(export_action_policy(*model), 4, 2, nullptr, 3, mean);
   const auto states = torch::tensor({1.0, 1.0, 0.0, 0.0, 2.0, 1.2, 0.5, -0.5, 3.0, 3.0, 0.0, 1.0}, torch::kFloat32)
                           .reshape({3, 4});
   const auto expected = model->forward(states).mu.contiguous();

@@ -1,5 +1,6 @@
 // FIST and its ablations (paper Table 4; section 4.3; appendix C).
 #include "fist/agents/export_networks.h"
+#include "fist/agents/from_anywhere_policy.h"
 #include "fist/experiments/methods/methods.h"
 #include "fist/training/distance_trainer.h"
 #include "fist/training/skill_trainer.h"
@@ -40,6 +41,36 @@ Method fist_variant(std::string name, std::string description,
 Method fist_method() {
   return fist_variant("fist", "FIST: fine-tuned skills, learned distance look-up, z sampled every step",
                       [](FistPolicyOptions&) {});
+}
+
+// The plan's graph links nearby states by plain Euclidean distance: locally the state space
+// measures reachability well (a link never crosses a wall), where the learned distance, trained
+// for ranking over longer ranges, misjudged short hops (Left, quick budget: success 1.00 and 231
+// steps with Euclidean links against 0.96 and 296 with learned ones; docs/design.md).
+Method fist_from_anywhere_method() {
+  return {"fist-anywhere",
+          "FIST from anywhere (beyond the paper): FIST near the demos, elsewhere the pretrained skills follow a plan "
+          "over the offline data to them",
+          [](MethodContext& c, int64_t max_batch) {
+            FistPolicyOptions o = batch_options(max_batch);
+            o.sample_z = false;  // the inverse model's mean: sampled skills jitter out of narrow corridors
+            const std::string distance_path = c.finetuned_distance().model_path;
+            auto fist = make_skill_policy(c.finetuned_skills().model_path, distance_path, c.demos(), o);
+            auto off_demo = make_skill_policy(c.pretrained_skills().model_path, distance_path, c.demos(), o);
+            const DenseNetwork encoder = export_distance_encoder(*load_distance_model(distance_path));
+            const std::vector<Episode> episodes = split_episodes(c.data());
+            ReplayGraphOptions g;
+            g.horizon = o.horizon;
+            g.seed = c.seed();
+            auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
+                                                       LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
+            // Near the demos: the nearest demo state, under FIST's learned distance, is within the
+            // median distance of data states one skill (H steps) apart.
+            const float near = median_squared_distance(c.data(), episodes, LookupDistance::Learned, encoder, o.horizon,
+                                                       g.calibration_pairs, c.seed());
+            return std::unique_ptr<BatchPolicy>(std::make_unique<FromAnywherePolicy>(
+                std::move(fist), std::move(off_demo), std::move(graph), near));
+          }};
 }
 
 Method fist_euclidean_method() {

@@ -9,6 +9,7 @@
 namespace fist {
 
 Method fist_method();              // fist.cpp: the paper's FIST
+Method fist_from_anywhere_method();  // fist.cpp: FIST plus a plan over the offline data to the demos
 Method fist_euclidean_method();    // fist.cpp: Euclidean look-up
 Method fist_no_finetune_method();  // fist.cpp: pretrained models only
 Method fist_no_pretrain_method();  // fist.cpp: trained on the demos only

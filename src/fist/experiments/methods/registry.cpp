@@ -6,6 +6,7 @@ namespace fist {
 const std::vector<Method>& generic_methods() {
   static const std::vector<Method> methods = {
       fist_method(),
+      fist_from_anywhere_method(),
       spirl_method(),
       spirl_prior_finetune_method(),
       bc_method(),

@@ -1,0 +1,75 @@
+#include "fist/agents/from_anywhere_policy.h"
+
+#include <algorithm>
+
+#include "fist/common/error.h"
+
+namespace fist {
+
+FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::unique_ptr<FistPolicy> off_demo,
+                                       std::unique_ptr<ReplayGraph> graph, float near_demo_squared)
+    : fist_(std::move(fist)), off_demo_(std::move(off_demo)), graph_(std::move(graph)),
+      near_demo_squared_(near_demo_squared) {
+  if (!fist_ || !graph_) throw Error("FIST from anywhere: needs a FIST policy and a replay graph");
+  if (fist_->options().source != SkillSource::InverseLookahead || !fist_->lookup())
+    throw Error("FIST from anywhere: the FIST policy must draw z from the inverse skill model with a demo look-up");
+  state_dim_ = fist_->lookup()->state_dim();
+  const auto B = static_cast<size_t>(fist_->max_batch());
+  obs_f_.resize(B * static_cast<size_t>(state_dim_));
+  off_states_.resize(B * static_cast<size_t>(state_dim_));
+  demo_d2_.resize(B);
+  demo_index_.resize(B);
+  node_.resize(B);
+  off_slots_.reserve(B);
+  targets_.resize(B * static_cast<size_t>(state_dim_));
+  planned_.resize(B);
+  if (off_demo_ && (off_demo_->max_batch() != fist_->max_batch() || off_demo_->options().source != SkillSource::InverseLookahead))
+    throw Error("FIST from anywhere: the off-demo skills must use the inverse model and serve the same batch");
+  if (off_demo_) off_actions_.resize(B * static_cast<size_t>(off_demo_->action_dim()));
+}
+
+void FromAnywherePolicy::act_batch(int64_t n, const double* observations, double* actions) {
+  if (n < 1 || n > max_batch())
+    throw Error("FIST from anywhere: batch of " + std::to_string(n) + " outside 1.." + std::to_string(max_batch()));
+  DemoLookup& demos = *fist_->lookup();
+  const int64_t S = state_dim_;
+  for (int64_t i = 0; i < n * S; ++i) obs_f_[static_cast<size_t>(i)] = static_cast<float>(observations[i]);
+  demos.nearest(n, obs_f_.data(), demo_index_.data(), demo_d2_.data());
+  // FIST's own target where a demo is within a skill; the others ask the graph.
+  off_slots_.clear();
+  std::fill(planned_.begin(), planned_.begin() + n, 0);
+  for (int64_t b = 0; b < n; ++b) {
+    const float* target = demos.state(demos.lookahead_index(demo_index_[static_cast<size_t>(b)]));
+    std::copy(target, target + S, targets_.begin() + b * S);
+    if (demo_d2_[static_cast<size_t>(b)] > near_demo_squared_) {
+      std::copy(obs_f_.begin() + b * S, obs_f_.begin() + (b + 1) * S,
+                off_states_.begin() + static_cast<std::ptrdiff_t>(off_slots_.size()) * S);
+      off_slots_.push_back(b);
+    }
+  }
+  const int64_t m = static_cast<int64_t>(off_slots_.size());
+  if (m > 0) {
+    graph_->nearest(m, off_states_.data(), node_.data());
+    for (int64_t i = 0; i < m; ++i) {
+      const int64_t node = node_[static_cast<size_t>(i)];
+      if (!graph_->reaches_demos(node)) continue;  // no path known: FIST's own target
+      const float* target = graph_->target(node);
+      std::copy(target, target + S, targets_.begin() + off_slots_[static_cast<size_t>(i)] * S);
+      planned_[static_cast<size_t>(off_slots_[static_cast<size_t>(i)])] = 1;
+      ++planned_steps_;
+    }
+  }
+  steps_ += n;
+  fist_->act_batch_with_targets(n, observations, targets_.data(), actions);
+  if (off_demo_) {
+    // Both keep every slot's skill current (each re-selects on its own schedule); a slot takes the
+    // off-demo action while it follows the plan.
+    const int64_t A = off_demo_->action_dim();
+    off_demo_->act_batch_with_targets(n, observations, targets_.data(), off_actions_.data());
+    for (int64_t b = 0; b < n; ++b)
+      if (planned_[static_cast<size_t>(b)])
+        for (int64_t k = 0; k < A; ++k) actions[b * A + k] = off_actions_[static_cast<size_t>(b * A + k)];
+  }
+}
+
+}  // namespace fist

@@ -1,0 +1,178 @@
+#include "fist/agents/replay_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <queue>
+
+#include "fist/common/error.h"
+#include "fist/common/rng.h"
+
+namespace fist {
+namespace {
+
+constexpr int64_t kQueryChunk = 256;  // states embedded at once while building
+
+struct Edge {
+  int64_t from;
+  float cost;
+  bool chain;
+};
+
+// The median of `values` (which it reorders).
+float median(std::vector<float>& values) {
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+
+}  // namespace
+
+float median_squared_distance(const Dataset& data, const std::vector<Episode>& episodes, LookupDistance distance,
+                              const DenseNetwork& encoder, int64_t steps, int64_t pairs, uint64_t seed) {
+  const int64_t S = data.observation_dim();
+  std::vector<const Episode*> usable;
+  for (const auto& e : episodes)
+    if (e.length() > steps) usable.push_back(&e);
+  if (usable.empty() || steps < 1 || pairs < 1)
+    throw Error("distance calibration: no episode longer than " + std::to_string(steps) + " steps");
+  Rng rng(seed);
+  std::vector<float> states(static_cast<size_t>(2 * pairs * S));
+  for (int64_t i = 0; i < pairs; ++i) {
+    const Episode& e = *usable[rng.below(usable.size())];
+    const int64_t t = e.begin + static_cast<int64_t>(rng.below(static_cast<uint64_t>(e.length() - steps)));
+    for (int64_t k = 0; k < S; ++k) {
+      states[static_cast<size_t>(2 * i * S + k)] = static_cast<float>(data.observations.at(t, k));
+      states[static_cast<size_t>((2 * i + 1) * S + k)] = static_cast<float>(data.observations.at(t + steps, k));
+    }
+  }
+  NearestStates pool(std::move(states), S, distance, encoder, 1, "distance calibration");
+  std::vector<float> d2(static_cast<size_t>(pairs));
+  const int64_t E = pool.embed_dim();
+  for (int64_t i = 0; i < pairs; ++i) {
+    const float *a = pool.embedding(2 * i), *b = pool.embedding(2 * i + 1);
+    float d = 0;
+    for (int64_t k = 0; k < E; ++k) d += (a[k] - b[k]) * (a[k] - b[k]);
+    d2[static_cast<size_t>(i)] = d;
+  }
+  return median(d2);
+}
+
+ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_episodes, const Dataset& demos,
+                         const std::vector<Episode>& demo_episodes, LookupDistance distance, DenseNetwork encoder,
+                         const ReplayGraphOptions& options, int64_t max_batch) {
+  const int64_t S = data.observation_dim(), H = options.horizon;
+  if (H < 1) throw Error("replay graph: horizon must be at least 1, got " + std::to_string(H));
+  if (options.max_nodes < 1 || options.link_steps < 1 || options.max_links < 1 || options.calibration_pairs < 1)
+    throw Error("replay graph: max_nodes, link_steps, max_links and calibration_pairs must be at least 1");
+  if (demos.observation_dim() != S)
+    throw Error("replay graph: the offline data has " + std::to_string(S) + "-dimensional observations, the demos " +
+                std::to_string(demos.observation_dim()));
+  std::vector<const Episode*> usable;
+  for (const auto& e : data_episodes)
+    if (e.length() > std::max(H, options.link_steps)) usable.push_back(&e);
+  if (usable.empty())
+    throw Error("replay graph: no offline-data episode is longer than " + std::to_string(std::max(H, options.link_steps)) +
+                " steps");
+
+  // 1. Nodes: chains of offline states H apart (whole episodes, in an order drawn from the seed),
+  //    then every demo state, chained to the state H later in its demo.
+  Rng rng(options.seed);
+  std::vector<size_t> order(usable.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  for (size_t k = order.size(); k > 1; --k) std::swap(order[k - 1], order[rng.below(k)]);
+  std::vector<float> states;
+  std::vector<int64_t> chain_next;  // the node H steps later, -1 at a chain's end
+  std::vector<float> source;        // skills from a demo node to its demo's end; kUnreached elsewhere
+  auto push = [&](const Dataset& d, int64_t row, int64_t next, float cost) {
+    for (int64_t k = 0; k < S; ++k) states.push_back(static_cast<float>(d.observations.at(row, k)));
+    chain_next.push_back(next);
+    source.push_back(cost);
+  };
+  for (size_t i : order) {
+    if (static_cast<int64_t>(chain_next.size()) >= options.max_nodes) break;
+    const Episode& e = *usable[i];
+    for (int64_t t = e.begin; t < e.end; t += H) {
+      const int64_t node = static_cast<int64_t>(chain_next.size());
+      push(data, t, t + H < e.end ? node + 1 : -1, kUnreached);
+    }
+  }
+  offline_nodes_ = static_cast<int64_t>(chain_next.size());
+  for (const auto& e : demo_episodes) {
+    const int64_t first = static_cast<int64_t>(chain_next.size());
+    for (int64_t t = e.begin; t < e.end; ++t) {
+      const int64_t next = t + 1 < e.end ? first + std::min(t + H, e.end - 1) - e.begin : -1;
+      push(demos, t, next, static_cast<float>(e.end - 1 - t) / static_cast<float>(H));
+    }
+  }
+  if (static_cast<int64_t>(chain_next.size()) == offline_nodes_) throw Error("replay graph: the demonstrations hold no state");
+  // 2. The radii, from pairs of data states `link_steps` and H apart in one episode.
+  link_r2_ = median_squared_distance(data, data_episodes, distance, encoder, options.link_steps,
+                                     options.calibration_pairs, derive_seed(options.seed, 1));
+  skill_r2_ = std::max(median_squared_distance(data, data_episodes, distance, encoder, H, options.calibration_pairs,
+                                               derive_seed(options.seed, 2)),
+                       1e-12f);
+
+  nodes_ = std::make_unique<NearestStates>(std::move(states), S, distance, std::move(encoder),
+                                           std::max(max_batch, kQueryChunk), "replay graph");
+  const int64_t N = nodes_->size();
+
+  // 3. Edges, reversed for the search from the demos: chain edges cost one skill, links their
+  //    distance in skills.
+  std::vector<std::vector<Edge>> into(static_cast<size_t>(N));
+  for (int64_t u = 0; u < N; ++u)
+    if (chain_next[static_cast<size_t>(u)] >= 0) into[static_cast<size_t>(chain_next[static_cast<size_t>(u)])].push_back({u, 1.f, true});
+  std::vector<std::pair<float, int64_t>> near;
+  for (int64_t u = 0; u < N; ++u) {
+    near.clear();
+    nodes_->within_embedded(nodes_->embedding(u), link_r2_, static_cast<size_t>(options.max_links + 1), near);
+    for (const auto& [d2, v] : near) {
+      if (v == u) continue;
+      into[static_cast<size_t>(v)].push_back({u, std::sqrt(d2 / skill_r2_), false});
+      ++links_;
+    }
+  }
+
+  // 4. Shortest paths to a demo's end (Dijkstra from every demo node at its remaining cost).
+  cost_ = source;
+  std::vector<int64_t> next(static_cast<size_t>(N), -1);
+  std::vector<float> next_cost(static_cast<size_t>(N), 0.f);
+  using Item = std::pair<float, int64_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  for (int64_t v = offline_nodes_; v < N; ++v) queue.push({cost_[static_cast<size_t>(v)], v});
+  while (!queue.empty()) {
+    const auto [c, v] = queue.top();
+    queue.pop();
+    if (c > cost_[static_cast<size_t>(v)]) continue;
+    for (const Edge& e : into[static_cast<size_t>(v)]) {
+      const float through = c + e.cost;
+      if (through < cost_[static_cast<size_t>(e.from)]) {
+        cost_[static_cast<size_t>(e.from)] = through;
+        next[static_cast<size_t>(e.from)] = v;
+        next_cost[static_cast<size_t>(e.from)] = e.cost;
+        queue.push({through, e.from});
+      }
+    }
+  }
+  // Demo nodes left as sources keep their own demo's look-ahead as the next node.
+  for (int64_t v = offline_nodes_; v < N; ++v)
+    if (next[static_cast<size_t>(v)] < 0 && chain_next[static_cast<size_t>(v)] >= 0) {
+      next[static_cast<size_t>(v)] = chain_next[static_cast<size_t>(v)];
+      next_cost[static_cast<size_t>(v)] = 1.f;
+    }
+
+  // 5. Each node's target: the node one skill further along its path (costs summed over chain
+  //    edges and links), or the path's end.
+  target_.resize(static_cast<size_t>(N));
+  for (int64_t u = 0; u < N; ++u) {
+    int64_t n = u;
+    float travelled = 0.f;
+    for (int hops = 0; next[static_cast<size_t>(n)] >= 0 && travelled < 1.f && hops < 256; ++hops) {
+      travelled += next_cost[static_cast<size_t>(n)];
+      n = next[static_cast<size_t>(n)];
+    }
+    target_[static_cast<size_t>(u)] = n;
+  }
+}
+
+}  // namespace fist
