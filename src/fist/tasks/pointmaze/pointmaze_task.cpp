@@ -300,6 +300,21 @@ std::string PointMazeTask::paper_checks(const std::vector<VariantResult>& result
     const size_t length = metric_index(metrics(), "length"), success = metric_index(metrics(), "success");
     if (random >= r.protocols.size()) continue;
     const double paper_fist = paper_fist_length->value;
+    // Beyond the paper: from random starts, against the waypoint oracle from the same starts.
+    if (!r.reference.empty()) {
+      const double oracle = r.reference.at(random).metrics.at(length).mean;
+      for (const char* name : {"fist", "fist-anywhere"}) {
+        const MethodResult* m = r.find(name);
+        if (!m || oracle <= 0) continue;
+        const double l = m->across(random, length).mean, s = m->across(random, success).mean;
+        std::snprintf(line, sizeof line,
+                      "- %s: %s from random starts: success %.2f, %.1f steps = %.2fx the waypoint oracle's %.1f "
+                      "from the same starts%s\n",
+                      r.variant.c_str(), name, s, l, l / oracle, oracle,
+                      s >= 0.95 && l <= 1.3 * oracle ? " (within 1.3x the oracle at success >= 0.95)" : "");
+        md += line;
+      }
+    }
     const MethodResult* noisy = r.find("fist-noisy-data");
     const PaperNumber* paper_noisy = paper_number(paper, r.variant, "fist-noisy-data", "length");
     if (noisy && paper_noisy) {
