@@ -113,15 +113,30 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
                                                derive_seed(options.seed, 2)),
                        1e-12f);
 
+  demo_states_ = std::make_unique<NearestStates>(
+      std::vector<float>(states.begin() + offline_nodes_ * S, states.end()), S, distance, encoder, max_batch,
+      "replay graph");
+  scratch_index_.resize(static_cast<size_t>(max_batch));
   nodes_ = std::make_unique<NearestStates>(std::move(states), S, distance, std::move(encoder),
                                            std::max(max_batch, kQueryChunk), "replay graph");
   const int64_t N = nodes_->size();
 
-  // 3. Edges, reversed for the search from the demos: chain edges cost one skill, links their
-  //    distance in skills.
+  // 3. Edges, reversed for the search from the demos; links cost their distance in skills.
   std::vector<std::vector<Edge>> into(static_cast<size_t>(N));
-  for (int64_t u = 0; u < N; ++u)
-    if (chain_next[static_cast<size_t>(u)] >= 0) into[static_cast<size_t>(chain_next[static_cast<size_t>(u)])].push_back({u, 1.f, true});
+  // A chain edge costs the distance it covers in skills, at most one: where the data idles (a
+  // controller holding still at its goal) its edges cost next to nothing, so a path, and the
+  // target one skill along it, passes through the wait instead of aiming at where the agent is.
+  const int64_t E = nodes_->embed_dim();
+  for (int64_t u = 0; u < N; ++u) {
+    const int64_t v = chain_next[static_cast<size_t>(u)];
+    if (v < 0) continue;
+    float d2 = 0;
+    for (int64_t k = 0; k < E; ++k) {
+      const float d = nodes_->embedding(u)[k] - nodes_->embedding(v)[k];
+      d2 += d * d;
+    }
+    into[static_cast<size_t>(v)].push_back({u, std::min(1.f, std::sqrt(d2 / skill_r2_)), true});
+  }
   std::vector<std::pair<float, int64_t>> near;
   for (int64_t u = 0; u < N; ++u) {
     near.clear();
