@@ -7,8 +7,9 @@
 namespace fist {
 
 FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::unique_ptr<FistPolicy> off_demo,
-                                       std::unique_ptr<ReplayGraph> graph)
-    : fist_(std::move(fist)), off_demo_(std::move(off_demo)), graph_(std::move(graph)) {
+                                       std::unique_ptr<ReplayGraph> graph, float near_demo_squared)
+    : fist_(std::move(fist)), off_demo_(std::move(off_demo)), graph_(std::move(graph)),
+      near_demo_squared_(near_demo_squared) {
   if (!fist_ || !graph_) throw Error("FIST from anywhere: needs a FIST policy and a replay graph");
   if (fist_->options().source != SkillSource::InverseLookahead || !fist_->lookup())
     throw Error("FIST from anywhere: the FIST policy must draw z from the inverse skill model with a demo look-up");
@@ -33,15 +34,14 @@ void FromAnywherePolicy::act_batch(int64_t n, const double* observations, double
   DemoLookup& demos = *fist_->lookup();
   const int64_t S = state_dim_;
   for (int64_t i = 0; i < n * S; ++i) obs_f_[static_cast<size_t>(i)] = static_cast<float>(observations[i]);
-  demos.nearest(n, obs_f_.data(), demo_index_.data());
-  graph_->nearest_demo(n, obs_f_.data(), demo_d2_.data());
+  demos.nearest(n, obs_f_.data(), demo_index_.data(), demo_d2_.data());
   // FIST's own target where a demo is within a skill; the others ask the graph.
   off_slots_.clear();
   std::fill(planned_.begin(), planned_.begin() + n, 0);
   for (int64_t b = 0; b < n; ++b) {
     const float* target = demos.state(demos.lookahead_index(demo_index_[static_cast<size_t>(b)]));
     std::copy(target, target + S, targets_.begin() + b * S);
-    if (demo_d2_[static_cast<size_t>(b)] > graph_->skill_radius_squared()) {
+    if (demo_d2_[static_cast<size_t>(b)] > near_demo_squared_) {
       std::copy(obs_f_.begin() + b * S, obs_f_.begin() + (b + 1) * S,
                 off_states_.begin() + static_cast<std::ptrdiff_t>(off_slots_.size()) * S);
       off_slots_.push_back(b);

@@ -1,6 +1,6 @@
 #pragma once
 // FIST from anywhere (beyond the paper; docs/design.md, FIST from anywhere): FIST where a demo
-// state lies within one skill of the current state (closer under the graph's distance than the
+// state lies within one skill of the current state (closer under the look-up's distance than the
 // median distance of data states H apart), and elsewhere the replay graph's plan over the offline
 // data toward the demos, its next target fed to the same inverse skill model q(z | s_t, target).
 // A start where no demo passes (a dead end the demos never enter) then still reaches the goal.
@@ -17,12 +17,12 @@ namespace fist {
 class FromAnywherePolicy final : public BatchPolicy {
  public:
   // `fist` must use the inverse skill model and a demo look-up. A state is near the demos when its
-  // nearest demo state under the graph's distance is within the graph's skill radius (the median
-  // distance of data states H apart).
+  // nearest demo state under the look-up's distance is within `near_demo_squared` (the median
+  // squared distance of data states H apart, median_squared_distance()).
   // `off_demo` (may be null: `fist` serves both) acts where the plan leads: the pretrained skills,
   // which know the whole offline data where the fine-tuned ones have narrowed to the demos.
   FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::unique_ptr<FistPolicy> off_demo,
-                     std::unique_ptr<ReplayGraph> graph);
+                     std::unique_ptr<ReplayGraph> graph, float near_demo_squared);
   int64_t max_batch() const override { return fist_->max_batch(); }
   void reset(int64_t slot, uint64_t seed) override {
     fist_->reset(slot, seed);
@@ -39,6 +39,7 @@ class FromAnywherePolicy final : public BatchPolicy {
   std::unique_ptr<FistPolicy> fist_, off_demo_;
   std::unique_ptr<ReplayGraph> graph_;
   int64_t state_dim_;
+  float near_demo_squared_;
   int64_t planned_steps_ = 0, steps_ = 0;
   std::vector<float> obs_f_, off_states_, demo_d2_;
   std::vector<int64_t> demo_index_, off_slots_, node_;

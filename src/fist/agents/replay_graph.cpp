@@ -113,10 +113,6 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
                                                derive_seed(options.seed, 2)),
                        1e-12f);
 
-  demo_states_ = std::make_unique<NearestStates>(
-      std::vector<float>(states.begin() + offline_nodes_ * S, states.end()), S, distance, encoder, max_batch,
-      "replay graph");
-  scratch_index_.resize(static_cast<size_t>(max_batch));
   nodes_ = std::make_unique<NearestStates>(std::move(states), S, distance, std::move(encoder),
                                            std::max(max_batch, kQueryChunk), "replay graph");
   const int64_t N = nodes_->size();

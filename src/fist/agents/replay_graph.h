@@ -48,10 +48,6 @@ class ReplayGraph {
   void nearest(int64_t n, const float* states, int64_t* nodes, float* squared = nullptr) {
     nodes_->nearest(n, states, nodes, squared);
   }
-  // Squared distances from `n` states [n, S] to their nearest demo state, under the graph's distance.
-  void nearest_demo(int64_t n, const float* states, float* squared) {
-    demo_states_->nearest(n, states, scratch_index_.data(), squared);
-  }
   // Whether a path from `node` reaches a demo, its cost in skills to a demo's end, and the state
   // to aim at next: the node one skill further along the path (an edge costs the distance it
   // covers over the median distance of data states H apart, a chain edge at most one), or the
@@ -69,8 +65,7 @@ class ReplayGraph {
  private:
   int64_t offline_nodes_ = 0, links_ = 0;
   float link_r2_ = 0, skill_r2_ = 0;
-  std::unique_ptr<NearestStates> nodes_, demo_states_;
-  std::vector<int64_t> scratch_index_;
+  std::unique_ptr<NearestStates> nodes_;
   std::vector<float> cost_;
   std::vector<int64_t> target_;
 };

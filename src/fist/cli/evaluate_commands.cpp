@@ -120,14 +120,16 @@ int evaluate_task(const Task& task, const Argv& argv) {
       std::fprintf(stderr, "plan graph: %lld nodes (%lld from the data), %lld links\n",
                    static_cast<long long>(graph->size()), static_cast<long long>(graph->offline_nodes()),
                    static_cast<long long>(graph->link_count()));
-      
+      const float near = median_squared_distance(data, split_episodes(data), o.distance,
+                                                 distance ? export_distance_encoder(*distance) : DenseNetwork{},
+                                                 o.horizon, g.calibration_pairs, g.seed);
       std::unique_ptr<FistPolicy> off_demo;
       if (!args.str("plan-skills").empty()) {
         auto plan_model = load_skill_model(args.str("plan-skills"));
         off_demo = std::make_unique<FistPolicy>(export_fist_networks(*plan_model, distance ? distance.get() : nullptr),
                                                 demos, split_episodes(demos), o);
       }
-      policy = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph));
+      policy = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph), near);
       who = "FIST from anywhere";
     }
   }

@@ -57,14 +57,19 @@ Method fist_from_anywhere_method() {
             const std::string distance_path = c.finetuned_distance().model_path;
             auto fist = make_skill_policy(c.finetuned_skills().model_path, distance_path, c.demos(), o);
             auto off_demo = make_skill_policy(c.pretrained_skills().model_path, distance_path, c.demos(), o);
+            const DenseNetwork encoder = export_distance_encoder(*load_distance_model(distance_path));
             const std::vector<Episode> episodes = split_episodes(c.data());
             ReplayGraphOptions g;
             g.horizon = o.horizon;
             g.seed = c.seed();
             auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
                                                        LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
+            // Near the demos: the nearest demo state, under FIST's learned distance, is within the
+            // median distance of data states one skill (H steps) apart.
+            const float near = median_squared_distance(c.data(), episodes, LookupDistance::Learned, encoder, o.horizon,
+                                                       g.calibration_pairs, c.seed());
             return std::unique_ptr<BatchPolicy>(std::make_unique<FromAnywherePolicy>(
-                std::move(fist), std::move(off_demo), std::move(graph)));
+                std::move(fist), std::move(off_demo), std::move(graph), near));
           }};
 }
 
