@@ -6,4 +6,6 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bash "$root/scripts/build.sh"
 cd "$root"
+# Without arguments: the paper's FIST and FIST from anywhere; any arguments replace that choice.
+if [ $# -eq 0 ]; then set -- --methods fist,fist-anywhere; fi
 ./build/fist reproduce pointmaze --region left --budget quick "$@"
