@@ -11,12 +11,9 @@
 namespace fist {
 namespace {
 
-constexpr int64_t kQueryChunk = 256;  // states embedded at once while building
-
 struct Edge {
   int64_t from;
   float cost;
-  bool chain;
 };
 
 // The median of `values` (which it reorders).
@@ -114,7 +111,7 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
                        1e-12f);
 
   nodes_ = std::make_unique<NearestStates>(std::move(states), S, distance, std::move(encoder),
-                                           std::max(max_batch, kQueryChunk), "replay graph");
+                                           max_batch, "replay graph");
   const int64_t N = nodes_->size();
 
   // 3. Edges, reversed for the search from the demos; links cost their distance in skills.
@@ -131,7 +128,7 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
       const float d = nodes_->embedding(u)[k] - nodes_->embedding(v)[k];
       d2 += d * d;
     }
-    into[static_cast<size_t>(v)].push_back({u, std::min(1.f, std::sqrt(d2 / skill_r2_)), true});
+    into[static_cast<size_t>(v)].push_back({u, std::min(1.f, std::sqrt(d2 / skill_r2_))});
   }
   std::vector<std::pair<float, int64_t>> near;
   for (int64_t u = 0; u < N; ++u) {
@@ -139,7 +136,7 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
     nodes_->within_embedded(nodes_->embedding(u), link_r2_, static_cast<size_t>(options.max_links + 1), near);
     for (const auto& [d2, v] : near) {
       if (v == u) continue;
-      into[static_cast<size_t>(v)].push_back({u, std::sqrt(d2 / skill_r2_), false});
+      into[static_cast<size_t>(v)].push_back({u, std::sqrt(d2 / skill_r2_)});
       ++links_;
     }
   }

@@ -103,15 +103,15 @@ int evaluate_task(const Task& task, const Argv& argv) {
     if (args.str("plan-data").empty()) {
       policy = std::move(fist);
     } else {
+      if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
+        throw Error("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
+      const LookupDistance plan_distance =
+          args.str("plan-distance") == "euclidean" ? LookupDistance::Euclidean : LookupDistance::Learned;
       const Dataset data = read_dataset(args.str("plan-data"));
       ReplayGraphOptions g;
       g.horizon = o.horizon;
       g.max_nodes = args.integer("plan-nodes");
       g.seed = args.seed("seed");
-      const LookupDistance plan_distance =
-          args.str("plan-distance") == "euclidean" ? LookupDistance::Euclidean : LookupDistance::Learned;
-      if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
-        throw Error("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
       if (plan_distance == LookupDistance::Learned && !distance)
         throw Error("--plan-distance learned needs --distance-model MODEL");
       auto graph = std::make_unique<ReplayGraph>(data, split_episodes(data), demos, split_episodes(demos), plan_distance,
