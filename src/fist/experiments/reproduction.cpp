@@ -308,6 +308,16 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
       result.reference.push_back(pooled.summary);
     }
   }
+  // result.json: this run's methods so far, plus those of an earlier run of the same settings
+  // (merged afresh each time, so a method this run redoes replaces its earlier entry).
+  const std::string result_path = out_dir + "/result.json";
+  auto write_result = [&] {
+    VariantResult merged = result;
+    merge_earlier_methods(task, order, result_path, merged);
+    merged.wall_seconds = seconds_since(t_start);
+    write_text_atomically(result_path, result_json(merged));
+    return merged;
+  };
   for (const auto& name : o.methods) {
     const Method& method = find_method(methods, name);
     MethodResult mr;
@@ -343,6 +353,8 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     mr.seconds = seconds_since(t_method);
     fill_across_seeds(mr);
     result.methods.push_back(mr);
+    // result.json after every method, so a later method's failure loses none of the earlier ones.
+    write_result();
   }
 
   // 3. The per-start table of every protocol: one row per seed and start, this run's methods.
@@ -363,11 +375,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   }
 
   // 4. result.json: this run's methods, plus those of an earlier run of the same settings.
-  const std::string result_path = out_dir + "/result.json";
-  merge_earlier_methods(task, order, result_path, result);
-  result.wall_seconds = seconds_since(t_start);
-  write_text_atomically(result_path, result_json(result));
-  return result;
+  return write_result();
 }
 
 }  // namespace fist
