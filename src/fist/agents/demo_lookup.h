@@ -35,6 +35,8 @@ class DemoLookup {
   int64_t steps_to_end(int64_t index) const { return steps_to_end_[static_cast<size_t>(index)]; }
   const float* state(int64_t index) const { return pool_.state(index); }
   const NearestStates& pool() const { return pool_; }
+  // Look-up vectors of `n` float states [n, S] (n <= max_batch): h(s), or s for Euclidean.
+  void embed(int64_t n, const float* states, float* out) { pool_.embed(n, states, out); }
 
  private:
   static std::vector<float> pooled_states(const Dataset& demos, const std::vector<Episode>& demo_episodes);

@@ -7,9 +7,10 @@
 namespace fist {
 
 FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::unique_ptr<FistPolicy> off_demo,
-                                       std::unique_ptr<ReplayGraph> graph, float near_demo_squared)
+                                       std::unique_ptr<ReplayGraph> graph, float near_demo_squared,
+                                       bool progress_lookup)
     : fist_(std::move(fist)), off_demo_(std::move(off_demo)), graph_(std::move(graph)),
-      near_demo_squared_(near_demo_squared) {
+      near_demo_squared_(near_demo_squared), progress_lookup_(progress_lookup) {
   if (!fist_ || !graph_) throw Error("FIST from anywhere: needs a FIST policy and a replay graph");
   if (fist_->options().source != SkillSource::InverseLookahead || !fist_->lookup())
     throw Error("FIST from anywhere: the FIST policy must draw z from the inverse skill model with a demo look-up");
@@ -18,6 +19,8 @@ FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::un
   obs_f_.resize(B * static_cast<size_t>(state_dim_));
   off_states_.resize(B * static_cast<size_t>(state_dim_));
   demo_d2_.resize(B);
+  embedded_.resize(B * static_cast<size_t>(fist_->lookup()->pool().embed_dim()));
+  within_.reserve(static_cast<size_t>(fist_->lookup()->size()));  // every demo state: no allocation per step
   demo_index_.resize(B);
   node_.resize(B);
   off_slots_.reserve(B);
@@ -28,13 +31,27 @@ FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::un
   if (off_demo_) off_actions_.resize(B * static_cast<size_t>(off_demo_->action_dim()));
 }
 
-void FromAnywherePolicy::act_batch(int64_t n, const double* observations, double* actions) {
+void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
   if (n < 1 || n > max_batch())
     throw Error("FIST from anywhere: batch of " + std::to_string(n) + " outside 1.." + std::to_string(max_batch()));
   DemoLookup& demos = *fist_->lookup();
   const int64_t S = state_dim_;
   for (int64_t i = 0; i < n * S; ++i) obs_f_[static_cast<size_t>(i)] = static_cast<float>(observations[i]);
   demos.nearest(n, obs_f_.data(), demo_index_.data(), demo_d2_.data());
+  // Near the demos, the demo state within a skill with the fewest steps left to its demo's end
+  // (the nearest one on ties): where demos pass one place in opposite directions, the nearest
+  // state alone flips between them and stalls the agent.
+  if (progress_lookup_) demos.embed(n, obs_f_.data(), embedded_.data());
+  const int64_t E = demos.pool().embed_dim();
+  for (int64_t b = 0; b < n && progress_lookup_; ++b) {
+    if (demo_d2_[static_cast<size_t>(b)] > near_demo_squared_) continue;
+    within_.clear();
+    demos.pool().within_embedded(embedded_.data() + b * E, near_demo_squared_, within_.capacity(), within_);
+    int64_t best = demo_index_[static_cast<size_t>(b)];
+    for (const auto& [d2, index] : within_)
+      if (demos.steps_to_end(index) < demos.steps_to_end(best)) best = index;
+    demo_index_[static_cast<size_t>(b)] = best;
+  }
   // FIST's own target where a demo is within a skill; the others ask the graph.
   off_slots_.clear();
   std::fill(planned_.begin(), planned_.begin() + n, 0);
@@ -60,6 +77,10 @@ void FromAnywherePolicy::act_batch(int64_t n, const double* observations, double
     }
   }
   steps_ += n;
+}
+
+void FromAnywherePolicy::act_batch(int64_t n, const double* observations, double* actions) {
+  select_targets(n, observations);
   fist_->act_batch_with_targets(n, observations, targets_.data(), actions);
   if (off_demo_) {
     // Both keep every slot's skill current (each re-selects on its own schedule); a slot takes the

@@ -4,8 +4,11 @@
 // median distance of data states H apart), and elsewhere the replay graph's plan over the offline
 // data toward the demos, its next target fed to the same inverse skill model q(z | s_t, target).
 // A start where no demo passes (a dead end the demos never enter) then still reaches the goal.
+// Near the demos, the look-up takes the demo state within a skill that is closest to its demo's
+// end, not the nearest one, so demos that cross or pass in opposite directions do not stall it.
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "fist/agents/batch_policy.h"
@@ -21,14 +24,22 @@ class FromAnywherePolicy final : public BatchPolicy {
   // squared distance of data states H apart, median_squared_distance()).
   // `off_demo` (may be null: `fist` serves both) acts where the plan leads: the pretrained skills,
   // which know the whole offline data where the fine-tuned ones have narrowed to the demos.
+  // With `progress_lookup` false, the nearest demo state's look-ahead is the target near the
+  // demos, as FIST's.
   FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::unique_ptr<FistPolicy> off_demo,
-                     std::unique_ptr<ReplayGraph> graph, float near_demo_squared);
+                     std::unique_ptr<ReplayGraph> graph, float near_demo_squared, bool progress_lookup = true);
   int64_t max_batch() const override { return fist_->max_batch(); }
   void reset(int64_t slot, uint64_t seed) override {
     fist_->reset(slot, seed);
     if (off_demo_) off_demo_->reset(slot, seed);
   }
   void act_batch(int64_t n, const double* observations, double* actions) override;
+
+  // Chooses every slot's target for the observations [n, S] (act_batch() does this first): the
+  // look-ahead of a demo state near it, or the plan's next state.
+  void select_targets(int64_t n, const double* observations);
+  const double* target(int64_t slot) const { return targets_.data() + slot * state_dim_; }
+  bool follows_plan(int64_t slot) const { return planned_[static_cast<size_t>(slot)] != 0; }
 
   const ReplayGraph& graph() const { return *graph_; }
   // Control steps so far that followed the plan, and all control steps (per slot summed).
@@ -40,8 +51,10 @@ class FromAnywherePolicy final : public BatchPolicy {
   std::unique_ptr<ReplayGraph> graph_;
   int64_t state_dim_;
   float near_demo_squared_;
+  bool progress_lookup_;
   int64_t planned_steps_ = 0, steps_ = 0;
-  std::vector<float> obs_f_, off_states_, demo_d2_;
+  std::vector<float> obs_f_, off_states_, demo_d2_, embedded_;
+  std::vector<std::pair<float, int64_t>> within_;
   std::vector<int64_t> demo_index_, off_slots_, node_;
   std::vector<double> targets_, off_actions_;
   std::vector<char> planned_;

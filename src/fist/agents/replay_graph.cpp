@@ -62,6 +62,9 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
   if (H < 1) throw Error("replay graph: horizon must be at least 1, got " + std::to_string(H));
   if (options.max_nodes < 1 || options.link_steps < 1 || options.max_links < 1 || options.calibration_pairs < 1)
     throw Error("replay graph: max_nodes, link_steps, max_links and calibration_pairs must be at least 1");
+  if (!(options.target_skills >= 1) || !(options.straightness >= 0 && options.straightness <= 1))
+    throw Error("replay graph: target_skills must be at least 1 (got " + std::to_string(options.target_skills) +
+                ") and straightness within [0, 1] (got " + std::to_string(options.straightness) + ")");
   if (demos.observation_dim() != S)
     throw Error("replay graph: the offline data has " + std::to_string(S) + "-dimensional observations, the demos " +
                 std::to_string(demos.observation_dim()));
@@ -169,15 +172,27 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
       next_cost[static_cast<size_t>(v)] = 1.f;
     }
 
-  // 5. Each node's target: the node one skill further along its path (costs summed over chain
-  //    edges and links), or the path's end.
+  // 5. Each node's target: the node `target_skills` further along its path (costs summed over
+  //    chain edges and links) where the path runs straight to it, else the node one skill along,
+  //    or the path's end.
+  const auto ahead = static_cast<float>(std::max(1.0, options.target_skills));
+  const auto straightness = static_cast<float>(options.straightness);
   target_.resize(static_cast<size_t>(N));
   for (int64_t u = 0; u < N; ++u) {
-    int64_t n = u;
+    int64_t n = u, one_skill = -1;
     float travelled = 0.f;
-    for (int hops = 0; next[static_cast<size_t>(n)] >= 0 && travelled < 1.f && hops < 256; ++hops) {
+    for (int hops = 0; next[static_cast<size_t>(n)] >= 0 && travelled < ahead && hops < 256; ++hops) {
       travelled += next_cost[static_cast<size_t>(n)];
       n = next[static_cast<size_t>(n)];
+      if (one_skill < 0 && travelled >= 1.f) one_skill = n;
+    }
+    if (one_skill >= 0 && n != one_skill) {
+      float d2 = 0;
+      for (int64_t k = 0; k < E; ++k) {
+        const float d = nodes_->embedding(u)[k] - nodes_->embedding(n)[k];
+        d2 += d * d;
+      }
+      if (std::sqrt(d2 / skill_r2_) < straightness * travelled) n = one_skill;
     }
     target_[static_cast<size_t>(u)] = n;
   }

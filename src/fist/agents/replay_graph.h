@@ -17,10 +17,16 @@ namespace fist {
 
 struct ReplayGraphOptions {
   int64_t horizon = 10;        // H: a chain edge joins states H steps apart (one skill)
-  int64_t max_nodes = 20000;   // offline-data nodes kept: whole episodes' chains, drawn from the seed
+  int64_t max_nodes = 50000;   // offline-data nodes kept: whole episodes' chains, drawn from the seed
   int64_t link_steps = 3;      // linked: closer than the median distance of states this many steps apart
   int64_t max_links = 16;      // the nearest links kept per node
   int64_t calibration_pairs = 4096;  // data pairs the radii are measured on
+  // A node's target lies this many skills along its path where the path runs straight (the
+  // target's distance from the node at least `straightness` times the path's cost to it, in
+  // skills), else one skill along: a target further ahead moves the agent on faster, but around a
+  // corner the skill aims across it into the wall.
+  double target_skills = 2.0;
+  double straightness = 0.8;
   uint64_t seed = 0;
 };
 
@@ -49,9 +55,9 @@ class ReplayGraph {
     nodes_->nearest(n, states, nodes, squared);
   }
   // Whether a path from `node` reaches a demo, its cost in skills to a demo's end, and the state
-  // to aim at next: the node one skill further along the path (an edge costs the distance it
-  // covers over the median distance of data states H apart, a chain edge at most one), or the
-  // path's end.
+  // to aim at next: the node `target_skills` further along the path where it runs straight, else
+  // one skill along (an edge costs the distance it covers over the median distance of data states
+  // H apart, a chain edge at most one), or the path's end.
   bool reaches_demos(int64_t node) const { return cost_[static_cast<size_t>(node)] < kUnreached; }
   float cost_to_goal(int64_t node) const { return cost_[static_cast<size_t>(node)]; }
   const float* target(int64_t node) const { return nodes_->state(target_[static_cast<size_t>(node)]); }

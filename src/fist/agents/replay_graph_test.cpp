@@ -42,9 +42,10 @@ struct Scene {
     add_line(data, {0, 10}, {0, 20});
     add_line(demos, {5, 10}, {10, 10});
   }
-  ReplayGraph graph() const {
+  ReplayGraph graph(double target_skills = 1.0) const {
     ReplayGraphOptions o;
     o.calibration_pairs = 512;
+    o.target_skills = target_skills;
     return ReplayGraph(data, split_episodes(data), demos, split_episodes(demos), LookupDistance::Euclidean,
                        DenseNetwork{}, o, 1);
   }
@@ -91,6 +92,20 @@ TEST(ReplayGraph, PlanFromADeadEndFollowsTheDataToTheDemos) {
   EXPECT_NEAR(g.state(node)[1], 10.f, 1e-4);
 }
 
+TEST(ReplayGraph, TargetsLieTwoSkillsAheadWhereThePathRunsStraightAndOneBeforeACorner) {
+  const Scene scene;
+  ReplayGraph g = scene.graph(/*target_skills=*/2.0);
+  // Half-way up the dead end the path runs straight on: the target is two skills (2.0) up.
+  const float* straight = g.target(nearest(g, 0.f, 5.f));
+  EXPECT_NEAR(straight[0], 0.f, 1e-4);
+  EXPECT_NEAR(straight[1], 7.f, 1e-4);
+  // A skill below the junction the path turns right: two skills along would be (1, 10), only
+  // sqrt(2) skills away, so the target is the junction itself, one skill up.
+  const float* corner = g.target(nearest(g, 0.f, 9.f));
+  EXPECT_NEAR(corner[0], 0.f, 1e-4);
+  EXPECT_NEAR(corner[1], 10.f, 1e-4);
+}
+
 TEST(ReplayGraph, StatesTheDataOnlyLeavesAwayFromTheDemosHaveNoPlan) {
   const Scene scene;
   ReplayGraph g = scene.graph();
@@ -106,6 +121,12 @@ TEST(ReplayGraph, BadSettingsAreNamed) {
     ReplayGraph(scene.data, split_episodes(scene.data), scene.demos, split_episodes(scene.demos),
                 LookupDistance::Euclidean, DenseNetwork{}, o, 1);
   }, {"replay graph", "horizon"});
+  o = ReplayGraphOptions{};
+  o.straightness = 1.5;
+  expect_error([&] {
+    ReplayGraph(scene.data, split_episodes(scene.data), scene.demos, split_episodes(scene.demos),
+                LookupDistance::Euclidean, DenseNetwork{}, o, 1);
+  }, {"replay graph", "straightness", "1.5"});
   Dataset three = empty_2d();
   three.observations.cols = 3;
   expect_error([&] {

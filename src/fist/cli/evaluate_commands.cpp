@@ -50,7 +50,14 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("plan-distance", "euclidean", "the plan graph's distance: euclidean or learned (with --plan-data)")
       .option("plan-skills", "", "skill model that acts off the demos, along the plan (default: --skills; the "
               "pretrained one knows all the data)")
-      .option("plan-nodes", "20000", "offline-data states the plan's graph keeps (with --plan-data)")
+      .option("plan-nodes", "50000", "offline-data states the plan's graph keeps (with --plan-data)")
+      .option("plan-ahead", "2", "skills along the plan its target lies where the path runs straight (with --plan-data)")
+      .option("plan-straightness", "0.8", "a path runs straight where its target is at least this fraction of the "
+              "path's length away; else the target is one skill along (with --plan-data)")
+      .option("plan-near", "1", "with --plan-data: FIST's own look-up acts where the nearest demo state is within this many "
+              "skills (the median distance of data states H apart); 0 follows the plan everywhere it reaches")
+      .option("plan-lookup", "progress", "with --plan-data, near the demos: progress (the demo state within a skill "
+              "closest to its demo's end) or nearest (FIST's own look-up)")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
       .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
@@ -107,10 +114,17 @@ int evaluate_task(const Task& task, const Argv& argv) {
         throw Error("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
       const LookupDistance plan_distance =
           args.str("plan-distance") == "euclidean" ? LookupDistance::Euclidean : LookupDistance::Learned;
+      const double plan_near = args.number("plan-near");
+      if (!(plan_near >= 0)) throw Error("--plan-near must be at least 0, got '" + args.str("plan-near") + "'");
+      const std::string plan_lookup = args.str("plan-lookup");
+      if (plan_lookup != "progress" && plan_lookup != "nearest")
+        throw Error("--plan-lookup must be progress or nearest, got '" + plan_lookup + "'");
       const Dataset data = read_dataset(args.str("plan-data"));
       ReplayGraphOptions g;
       g.horizon = o.horizon;
       g.max_nodes = args.integer("plan-nodes");
+      g.target_skills = args.number("plan-ahead");
+      g.straightness = args.number("plan-straightness");
       g.seed = args.seed("seed");
       if (plan_distance == LookupDistance::Learned && !distance)
         throw Error("--plan-distance learned needs --distance-model MODEL");
@@ -123,13 +137,15 @@ int evaluate_task(const Task& task, const Argv& argv) {
       const float near = median_squared_distance(data, split_episodes(data), o.distance,
                                                  distance ? export_distance_encoder(*distance) : DenseNetwork{},
                                                  o.horizon, g.calibration_pairs, g.seed);
+      const float near_squared = static_cast<float>(plan_near * plan_near) * near;
       std::unique_ptr<FistPolicy> off_demo;
       if (!args.str("plan-skills").empty()) {
         auto plan_model = load_skill_model(args.str("plan-skills"));
         off_demo = std::make_unique<FistPolicy>(export_fist_networks(*plan_model, distance ? distance.get() : nullptr),
                                                 demos, split_episodes(demos), o);
       }
-      policy = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph), near);
+      policy = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph), near_squared,
+                                                    plan_lookup == "progress");
       who = "FIST from anywhere";
     }
   }

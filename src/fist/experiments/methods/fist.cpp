@@ -43,20 +43,23 @@ Method fist_method() {
                       [](FistPolicyOptions&) {});
 }
 
-// The plan's graph links nearby states by plain Euclidean distance: locally the state space
-// measures reachability well (a link never crosses a wall), where the learned distance, trained
-// for ranking over longer ranges, misjudged short hops (Left, quick budget: success 1.00 and 231
-// steps with Euclidean links against 0.96 and 296 with learned ones; docs/design.md).
+// FIST from anywhere (docs/design.md, FIST from anywhere): the pretrained skills everywhere, the
+// fine-tuned distance's look-up taking the demo state within a skill closest to its demo's end,
+// and a plan over the offline data where no demo state is within a skill. The plan's graph links
+// nearby states by plain Euclidean distance: locally the state space measures reachability well
+// (a link never crosses a wall), where the learned distance, trained for ranking over longer
+// ranges, misjudged short hops.
 Method fist_from_anywhere_method() {
   return {"fist-anywhere",
-          "FIST from anywhere (beyond the paper): FIST near the demos, elsewhere the pretrained skills follow a plan "
-          "over the offline data to them",
+          "FIST from anywhere (beyond the paper): the pretrained skills; near the demos FIST's look-up aiming along "
+          "the demo closest to its end, elsewhere a plan over the offline data to them",
           [](MethodContext& c, int64_t max_batch) {
+            // The pretrained skills, not the fine-tuned ones: on the paper budget's 10,000-step
+            // skills, fine-tuning on the 10 demos left some seeds' skills stalling at corners the
+            // pretrained ones pass (Right, seed 1: 0.71 success against 0.93). z sampled, as FIST's.
             FistPolicyOptions o = batch_options(max_batch);
-            o.sample_z = false;  // the inverse model's mean: sampled skills jitter out of narrow corridors
             const std::string distance_path = c.finetuned_distance().model_path;
-            auto fist = make_skill_policy(c.finetuned_skills().model_path, distance_path, c.demos(), o);
-            auto off_demo = make_skill_policy(c.pretrained_skills().model_path, distance_path, c.demos(), o);
+            auto fist = make_skill_policy(c.pretrained_skills().model_path, distance_path, c.demos(), o);
             const DenseNetwork encoder = export_distance_encoder(*load_distance_model(distance_path));
             const std::vector<Episode> episodes = split_episodes(c.data());
             ReplayGraphOptions g;
@@ -64,12 +67,12 @@ Method fist_from_anywhere_method() {
             g.seed = c.seed();
             auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
                                                        LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
-            // Near the demos: the nearest demo state, under FIST's learned distance, is within the
-            // median distance of data states one skill (H steps) apart.
+            // Near the demos: a demo state, under FIST's learned distance, within the median
+            // distance of data states one skill (H steps) apart.
             const float near = median_squared_distance(c.data(), episodes, LookupDistance::Learned, encoder, o.horizon,
                                                        g.calibration_pairs, c.seed());
-            return std::unique_ptr<BatchPolicy>(std::make_unique<FromAnywherePolicy>(
-                std::move(fist), std::move(off_demo), std::move(graph), near));
+            return std::unique_ptr<BatchPolicy>(
+                std::make_unique<FromAnywherePolicy>(std::move(fist), nullptr, std::move(graph), near));
           }};
 }
 
@@ -118,7 +121,11 @@ Method fist_one_shot_method() {
           [](MethodContext& c, int64_t max_batch) {
             const auto episodes = split_episodes(c.demos());
             const Dataset one = select_episodes(c.demos(), {episodes.front()});
-            const SkillTrainingConfig tune = c.skill_finetune_config();
+            SkillTrainingConfig tune = c.skill_finetune_config();
+            // On one demo, RAdam's first steps (plain momentum steps before its variance estimate is
+            // trusted) blew the inverse model's NLL up (paper budget, Left, seed 2: Inf at step 6);
+            // Adam's normalised steps train it, as for FIST-no-pretrain.
+            tune.optimizer = "adam";
             const std::string pre = c.pretrained_skills().model_path;
             const TrainingResult s = c.stage("skill fine-tuning on one demo", [&] {
               return train_skills(one, tune, c.stage_dir("skills_one_shot", to_json(tune), pre), pre);
