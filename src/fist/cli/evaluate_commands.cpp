@@ -2,6 +2,7 @@
 // reference policy, e.g. PointMaze's waypoint oracle), with any look-up, sampling and re-selection
 // setting, in the variant's scene or one the task's scene options change.
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 
@@ -155,7 +156,11 @@ int evaluate_task(const Task& task, const Argv& argv) {
   progress.finish();
   const std::string dir = args.str("out");
   write_rollouts(ev, metrics, dir + "/eval.json", dir + "/eval.csv");
-  scene.render(demos, ev, who + " on " + task.title() + " " + args.str(kind), dir + "/rollouts.png");
+  // The picture names the scene: the variant, or the scene options that replace parts of it.
+  std::string where = scene_options.empty() ? args.str(kind) : std::string();
+  for (const auto& [name, value] : scene_options)
+    where += (where.empty() ? "" : " ") + name + "=" + std::filesystem::path(value).filename().string();
+  scene.render(demos, ev, who + " on " + task.title() + " " + where, dir + "/rollouts.png");
   std::string line;
   char part[128];
   for (size_t m = 0; m < metrics.size(); ++m) {

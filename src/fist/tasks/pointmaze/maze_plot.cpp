@@ -123,7 +123,12 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   if (!options.title.empty()) {
     cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    // A title wider than a small maze's picture is set smaller rather than cut off.
     cairo_set_font_size(cr, 15);
+    cairo_text_extents_t extents;
+    cairo_text_extents(cr, options.title.c_str(), &extents);
+    if (extents.x_advance > width - 16)
+      cairo_set_font_size(cr, std::max(7.0, 15.0 * (width - 16) / extents.x_advance));
     cairo_move_to(cr, 8, 19);
     cairo_show_text(cr, options.title.c_str());
   }
