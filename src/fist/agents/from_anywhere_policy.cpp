@@ -37,12 +37,14 @@ void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
   DemoLookup& demos = *fist_->lookup();
   const int64_t S = state_dim_;
   for (int64_t i = 0; i < n * S; ++i) obs_f_[static_cast<size_t>(i)] = static_cast<float>(observations[i]);
-  demos.nearest(n, obs_f_.data(), demo_index_.data(), demo_d2_.data());
+  // The states embedded once, for the nearest demo state and the progress look-up both.
+  demos.embed(n, obs_f_.data(), embedded_.data());
+  const int64_t E = demos.pool().embed_dim();
+  for (int64_t b = 0; b < n; ++b)
+    demo_index_[static_cast<size_t>(b)] = demos.pool().nearest_embedded(embedded_.data() + b * E, &demo_d2_[static_cast<size_t>(b)]);
   // Near the demos, the demo state within a skill with the fewest steps left to its demo's end
   // (the nearest one on ties): where demos pass one place in opposite directions, the nearest
   // state alone flips between them and stalls the agent.
-  if (progress_lookup_) demos.embed(n, obs_f_.data(), embedded_.data());
-  const int64_t E = demos.pool().embed_dim();
   for (int64_t b = 0; b < n && progress_lookup_; ++b) {
     if (demo_d2_[static_cast<size_t>(b)] > near_demo_squared_) continue;
     within_.clear();

@@ -74,6 +74,13 @@ NearestStates::NearestStates(std::vector<float> states, int64_t state_dim, Looku
   scratch_.resize(static_cast<size_t>(encoder_.empty() ? 0 : encoder_.scratch_floats(max_batch_)));
 }
 
+float NearestStates::squared_distance(int64_t a, int64_t b) const {
+  const float *x = embedding(a), *y = embedding(b);
+  float d2 = 0;
+  for (int64_t k = 0; k < embed_dim_; ++k) d2 += (x[k] - y[k]) * (x[k] - y[k]);
+  return d2;
+}
+
 void NearestStates::embed(int64_t n, const float* states, float* out) {
   if (n < 1 || n > max_batch_)
     throw Error("nearest states: batch of " + std::to_string(n) + " outside 1.." + std::to_string(max_batch_));

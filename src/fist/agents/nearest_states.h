@@ -27,6 +27,8 @@ class NearestStates {
   const float* state(int64_t index) const { return states_.data() + index * state_dim_; }
   // The look-up vector of pooled state `index`: h(s), or s itself for Euclidean.
   const float* embedding(int64_t index) const { return embedded_.data() + index * embed_dim_; }
+  // Squared distance between pooled states `a` and `b` under the pool's distance.
+  float squared_distance(int64_t a, int64_t b) const;
 
   // Look-up vectors of `n` states [n, S] into `out` [n, embed_dim] (n <= max_batch).
   void embed(int64_t n, const float* states, float* out);

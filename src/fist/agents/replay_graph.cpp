@@ -45,13 +45,7 @@ float median_squared_distance(const Dataset& data, const std::vector<Episode>& e
   }
   NearestStates pool(std::move(states), S, distance, encoder, 1, "distance calibration");
   std::vector<float> d2(static_cast<size_t>(pairs));
-  const int64_t E = pool.embed_dim();
-  for (int64_t i = 0; i < pairs; ++i) {
-    const float *a = pool.embedding(2 * i), *b = pool.embedding(2 * i + 1);
-    float d = 0;
-    for (int64_t k = 0; k < E; ++k) d += (a[k] - b[k]) * (a[k] - b[k]);
-    d2[static_cast<size_t>(i)] = d;
-  }
+  for (int64_t i = 0; i < pairs; ++i) d2[static_cast<size_t>(i)] = pool.squared_distance(2 * i, 2 * i + 1);
   return median(d2);
 }
 
@@ -122,16 +116,9 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
   // A chain edge costs the distance it covers in skills, at most one: where the data idles (a
   // controller holding still at its goal) its edges cost next to nothing, so a path, and the
   // target one skill along it, passes through the wait instead of aiming at where the agent is.
-  const int64_t E = nodes_->embed_dim();
   for (int64_t u = 0; u < N; ++u) {
     const int64_t v = chain_next[static_cast<size_t>(u)];
-    if (v < 0) continue;
-    float d2 = 0;
-    for (int64_t k = 0; k < E; ++k) {
-      const float d = nodes_->embedding(u)[k] - nodes_->embedding(v)[k];
-      d2 += d * d;
-    }
-    into[static_cast<size_t>(v)].push_back({u, std::min(1.f, std::sqrt(d2 / skill_r2_))});
+    if (v >= 0) into[static_cast<size_t>(v)].push_back({u, std::min(1.f, std::sqrt(nodes_->squared_distance(u, v) / skill_r2_))});
   }
   std::vector<std::pair<float, int64_t>> near;
   for (int64_t u = 0; u < N; ++u) {
@@ -175,7 +162,7 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
   // 5. Each node's target: the node `target_skills` further along its path (costs summed over
   //    chain edges and links) where the path runs straight to it, else the node one skill along,
   //    or the path's end.
-  const auto ahead = static_cast<float>(std::max(1.0, options.target_skills));
+  const auto ahead = static_cast<float>(options.target_skills);
   const auto straightness = static_cast<float>(options.straightness);
   target_.resize(static_cast<size_t>(N));
   for (int64_t u = 0; u < N; ++u) {
@@ -186,14 +173,8 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
       n = next[static_cast<size_t>(n)];
       if (one_skill < 0 && travelled >= 1.f) one_skill = n;
     }
-    if (one_skill >= 0 && n != one_skill) {
-      float d2 = 0;
-      for (int64_t k = 0; k < E; ++k) {
-        const float d = nodes_->embedding(u)[k] - nodes_->embedding(n)[k];
-        d2 += d * d;
-      }
-      if (std::sqrt(d2 / skill_r2_) < straightness * travelled) n = one_skill;
-    }
+    if (one_skill >= 0 && n != one_skill && std::sqrt(nodes_->squared_distance(u, n) / skill_r2_) < straightness * travelled)
+      n = one_skill;
     target_[static_cast<size_t>(u)] = n;
   }
 }
