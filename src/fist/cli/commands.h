@@ -10,6 +10,7 @@ namespace fist::cli {
 using Argv = std::vector<std::string>;
 
 int maze_command(const Argv& argv);
+int kitchen_command(const Argv& argv);
 int dataset_command(const Argv& argv);
 int train_command(const Argv& argv);
 int finetune_command(const Argv& argv);

@@ -12,35 +12,10 @@
 #include <unistd.h>
 
 #include "fist/common/test_support.h"
+#include "fist/tasks/kitchen/kitchen_test_support.h"
 
 namespace fist {
 namespace {
-
-// The model folder: FIST_KITCHEN_MODEL_DIR, else the shared copy beside the repository; empty
-// when neither holds the model (the tests that need it are then skipped).
-std::string kitchen_folder() {
-  namespace fs = std::filesystem;
-  std::vector<std::string> candidates;
-  if (const char* dir = std::getenv(KitchenModel::kFolderVariable); dir && *dir) candidates.push_back(dir);
-  candidates.push_back(FIST_SOURCE_DIR "/../shared/assets/d4rl_kitchen");
-  for (const auto& c : candidates)
-    if (fs::is_regular_file(fs::path(c) / KitchenModel::kModelFile)) return c;
-  return "";
-}
-
-// One compiled model for every test in this file (compiling takes about a second).
-std::shared_ptr<const KitchenModel> shared_model() {
-  static const std::shared_ptr<const KitchenModel> model = [] {
-    const std::string folder = kitchen_folder();
-    return folder.empty() ? nullptr : std::make_shared<const KitchenModel>(folder);
-  }();
-  return model;
-}
-
-#define KITCHEN_MODEL_OR_SKIP(name)                                                                \
-  const auto name = shared_model();                                                                \
-  if (!name) GTEST_SKIP() << "the D4RL kitchen model was not found: set FIST_KITCHEN_MODEL_DIR to " \
-                             "a folder in D4RL's d4rl/kitchen/ layout"
 
 std::array<double, 60> observe(const Kitchen& env) {
   std::array<double, 60> o{};

@@ -1,0 +1,166 @@
+// `fist kitchen ...`: the Kitchen's scripted expert and its data.
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/cli/args.h"
+#include "fist/cli/commands.h"
+#include "fist/common/atomic_file.h"
+#include "fist/common/error.h"
+#include "fist/common/progress.h"
+#include "fist/common/rng.h"
+#include "fist/tasks/kitchen/kitchen_data.h"
+#include "fist/tasks/kitchen/kitchen_dataset.h"
+
+namespace fist::cli {
+namespace {
+
+KitchenTask parse_task(const std::string& text) {
+  // A paper task's number or name, or sub-tasks separated by commas.
+  if (text.find(',') == std::string::npos) {
+    try {
+      return kitchen_paper_task(text).order;
+    } catch (const Error&) {
+    }
+  }
+  KitchenTask task;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) task.push_back(parse_kitchen_subtask(item));
+  return task;
+}
+
+void expert_options(Args& args) {
+  args.option("model", "", "Kitchen model folder in D4RL's d4rl/kitchen/ layout (default: $FIST_KITCHEN_MODEL_DIR)")
+      .option("max-steps", "400", "an episode the expert has not finished by then is cut")
+      .option("action-noise", "0.03", "N(0, sd^2) added to every action element")
+      .option("speed-low", "0.7", "each episode's speed factor is drawn from [speed-low, speed-high]")
+      .option("speed-high", "1.3", "")
+      .option("retries", "2", "times a sub-task that did not complete is tried again");
+}
+
+KitchenEpisodeConfig episode_config(const Args& args) {
+  KitchenEpisodeConfig c;
+  c.model_folder = args.str("model");
+  c.max_steps = static_cast<int>(args.integer("max-steps"));
+  c.expert.action_noise = args.number("action-noise");
+  c.expert.speed_low = args.number("speed-low");
+  c.expert.speed_high = args.number("speed-high");
+  c.expert.retries = static_cast<int>(args.integer("retries"));
+  if (c.expert.speed_low <= 0 || c.expert.speed_high < c.expert.speed_low)
+    throw Error("--speed-low and --speed-high must satisfy 0 < low <= high");
+  return c;
+}
+
+int expert_command(const Argv& argv) {
+  Args args("fist kitchen expert [--task 1..4|NAME|a,b,c,d | --combinations] [options]",
+            "Runs the scripted expert from D4RL's reset and measures it: per sub-task success in the contexts "
+            "the task creates, the whole task done in order, and the steps it took.");
+  args.option("task", "1", "a paper task (1-4 or its name) or sub-tasks in order, comma separated")
+      .flag("combinations", "run every one of the 24 data combinations instead of --task")
+      .option("episodes", "100", "episodes per task")
+      .option("seed", "0", "random seed (episode e of task k: derive_seed(derive_seed(seed, k), e))")
+      .option("within", "280", "steps within which a task counts as done in time")
+      .option("json", "", "write the results here (JSON)");
+  expert_options(args);
+  if (!args.parse(argv)) return 0;
+  const KitchenEpisodeConfig config = episode_config(args);
+  std::vector<KitchenTask> tasks;
+  if (args.is_set("combinations"))
+    tasks = kitchen_combinations();
+  else
+    tasks.push_back(parse_task(args.str("task")));
+  const int episodes = static_cast<int>(args.integer("episodes"));
+  const int64_t within = args.integer("within");
+
+  std::vector<int64_t> tried(kitchen_subtasks().size(), 0), succeeded(kitchen_subtasks().size(), 0);
+  nlohmann::json results = nlohmann::json::array();
+  std::printf("%-58s %9s %9s %11s %10s\n", "task", "episodes", "in order", "in time", "mean steps");
+  for (size_t k = 0; k < tasks.size(); ++k) {
+    Progress progress(kitchen_combination_name(tasks[k]), episodes, "episodes");
+    const Dataset data = generate_kitchen_episodes(tasks[k], episodes, derive_seed(args.seed("seed"), k), config, &progress);
+    progress.finish();
+    const auto summaries = summarize_kitchen_episodes(data, "expert episodes");
+    int64_t in_order = 0, in_time = 0, steps = 0;
+    for (const auto& s : summaries) {
+      // Done in order: the episode ends in a terminal; in time: the reward reached the task's
+      // length within `within` steps.
+      const bool terminal = data.terminals[static_cast<size_t>(s.begin + s.length - 1)] != 0;
+      int64_t done_at = -1;
+      for (int64_t r = s.begin; r < s.begin + s.length && done_at < 0; ++r)
+        if (data.rewards[static_cast<size_t>(r)] >= static_cast<double>(tasks[k].size())) done_at = r - s.begin + 1;
+      in_order += terminal ? 1 : 0;
+      in_time += terminal && done_at >= 0 && done_at <= within ? 1 : 0;
+      steps += done_at >= 0 ? done_at : s.length;
+      for (KitchenSubtask x : tasks[k]) {
+        ++tried[static_cast<size_t>(x)];
+        if (std::find(s.completed.begin(), s.completed.end(), x) != s.completed.end()) ++succeeded[static_cast<size_t>(x)];
+      }
+    }
+    const double n = static_cast<double>(summaries.size());
+    std::printf("%-58s %9zu %9.2f %11.2f %10.1f\n", kitchen_combination_name(tasks[k]).c_str(), summaries.size(),
+                in_order / n, in_time / n, steps / n);
+    std::fflush(stdout);
+    results.push_back({{"task", kitchen_combination_name(tasks[k])},
+                       {"episodes", summaries.size()},
+                       {"completed_in_order", in_order / n},
+                       {"completed_within", in_time / n},
+                       {"within_steps", within},
+                       {"mean_steps", steps / n}});
+  }
+  std::printf("\nper sub-task success in these contexts:\n");
+  nlohmann::json per_subtask = nlohmann::json::object();
+  for (const auto& spec : kitchen_subtasks()) {
+    const size_t i = static_cast<size_t>(spec.id);
+    if (!tried[i]) continue;
+    const double rate = static_cast<double>(succeeded[i]) / tried[i];
+    std::printf("  %-14s %6.3f (%lld episodes)\n", spec.name, rate, static_cast<long long>(tried[i]));
+    per_subtask[spec.name] = {{"success", rate}, {"episodes", tried[i]}};
+  }
+  if (!args.str("json").empty())
+    write_text_atomically(args.str("json"), nlohmann::json{{"tasks", results}, {"subtasks", per_subtask}}.dump(2) + "\n");
+  return 0;
+}
+
+int data_command(const Argv& argv) {
+  Args args("fist kitchen data --out DIR [options]",
+            "Generates the Kitchen data set with the scripted expert: the 24 four-sub-task combinations, "
+            "pretraining sets without each paper task's excluded sub-task, and demonstrations of the paper's "
+            "four tasks, in D4RL's kitchen layout. One shard per combination is kept when a run is killed; a "
+            "rerun with the same settings makes only the missing ones.");
+  args.required("out", "output folder")
+      .option("episodes", "25", "episodes per combination")
+      .option("demos", "10", "demonstrations per paper task")
+      .option("seed", "0", "random seed")
+      .option("workers", "2", "worker threads (one shard each at a time)")
+      .flag("gzip", "compress the HDF5 arrays");
+  expert_options(args);
+  if (!args.parse(argv)) return 0;
+  KitchenDatasetConfig c;
+  c.episode = episode_config(args);
+  c.episodes_per_combination = static_cast<int>(args.integer("episodes"));
+  c.demos = static_cast<int>(args.integer("demos"));
+  c.seed = args.seed("seed");
+  c.workers = static_cast<int>(args.integer("workers"));
+  c.gzip = args.is_set("gzip");
+  const KitchenDatasetSummary s = generate_kitchen_dataset(args.str("out"), c);
+  std::printf("wrote %lld rows in %lld episodes to %s (%d shards made, %d kept) in %.1f s; summary in %s/summary.json\n",
+              static_cast<long long>(s.rows), static_cast<long long>(s.episodes), args.str("out").c_str(),
+              s.shards_made, s.shards_kept, s.seconds, args.str("out").c_str());
+  return 0;
+}
+
+}  // namespace
+
+int kitchen_command(const Argv& argv) {
+  return dispatch("fist kitchen",
+                  {
+                      {"expert", "run and measure the scripted expert", expert_command},
+                      {"data", "generate the Kitchen data set, pretraining sets and demos", data_command},
+                  },
+                  argv);
+}
+
+}  // namespace fist::cli

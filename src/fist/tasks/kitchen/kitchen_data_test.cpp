@@ -1,0 +1,179 @@
+#include "fist/tasks/kitchen/kitchen_data.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
+#include <unistd.h>
+
+#include "fist/common/test_support.h"
+#include "fist/data/hdf5_io.h"
+#include "fist/tasks/kitchen/kitchen.h"
+#include "fist/tasks/kitchen/kitchen_dataset.h"
+#include "fist/tasks/kitchen/kitchen_test_support.h"
+
+namespace fist {
+namespace {
+
+namespace fs = std::filesystem;
+using S = KitchenSubtask;
+
+TEST(KitchenCombinations, AreTwentyFourDistinctFourSubtaskOrdersCoveringEverySubtaskAndThePapersTasks) {
+  const auto& all = kitchen_combinations();
+  ASSERT_EQ(all.size(), 24u);
+  std::set<KitchenTask> distinct(all.begin(), all.end());
+  EXPECT_EQ(distinct.size(), 24u);
+  for (const auto& spec : kitchen_subtasks()) {
+    const auto n = std::count_if(all.begin(), all.end(), [&](const KitchenTask& t) {
+      return std::find(t.begin(), t.end(), spec.id) != t.end();
+    });
+    EXPECT_GE(n, 12) << spec.name;
+  }
+  for (const auto& t : all) {
+    ASSERT_EQ(t.size(), 4u);
+    EXPECT_EQ(std::set<S>(t.begin(), t.end()).size(), 4u) << kitchen_combination_name(t);
+  }
+  for (const auto& paper : kitchen_paper_tasks())
+    EXPECT_TRUE(distinct.count(paper.order)) << paper.name;
+}
+
+// A tiny hand-made Kitchen dataset: one episode per entry, each row's qpos part at the reset with
+// the listed sub-tasks' elements at their goals from row 2 on.
+Dataset synthetic(const std::vector<std::pair<int, KitchenTask>>& episodes) {
+  Dataset d;
+  d.observations = Array2D(0, Kitchen::kObservationSize);
+  d.actions = Array2D(0, Kitchen::kRobotDofs);
+  d.infos["combination"] = Array2D(0, 1);
+  for (const auto& [combination, done] : episodes) {
+    for (int r = 0; r < 4; ++r) {
+      std::vector<double> o(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end());
+      o.resize(Kitchen::kObservationSize, 0.0);
+      if (r >= 2)
+        for (S s : done) {
+          const auto& spec = kitchen_subtask(s);
+          for (int k = 0; k < spec.count; ++k) o[static_cast<size_t>(spec.first + k)] = spec.goal[static_cast<size_t>(k)];
+        }
+      d.observations.values.insert(d.observations.values.end(), o.begin(), o.end());
+      ++d.observations.rows;
+      d.actions.values.resize(d.actions.values.size() + Kitchen::kRobotDofs, 0.0);
+      ++d.actions.rows;
+      d.infos["combination"].values.push_back(combination);
+      ++d.infos["combination"].rows;
+      d.rewards.push_back(0);
+      d.terminals.push_back(r == 3);
+      d.timeouts.push_back(0);
+    }
+  }
+  return d;
+}
+
+TEST(KitchenData, FilterDropsEveryEpisodeWhoseCombinationHoldsTheExcludedSubtask) {
+  const auto& all = kitchen_combinations();
+  std::vector<std::pair<int, KitchenTask>> episodes;
+  for (size_t c = 0; c < all.size(); ++c) episodes.push_back({static_cast<int>(c), {}});
+  const Dataset data = synthetic(episodes);
+  const Dataset kept = drop_kitchen_subtasks(data, {S::TopBurner}, "synthetic");
+  const auto summaries = summarize_kitchen_episodes(kept, "kept");
+  size_t expected = 0;
+  for (const auto& t : all) expected += std::find(t.begin(), t.end(), S::TopBurner) == t.end() ? 1 : 0;
+  EXPECT_EQ(summaries.size(), expected);
+  for (const auto& s : summaries) {
+    const auto& t = all[static_cast<size_t>(s.combination)];
+    EXPECT_EQ(std::find(t.begin(), t.end(), S::TopBurner), t.end()) << kitchen_combination_name(t);
+  }
+}
+
+TEST(KitchenData, WithoutCombinationTagsTheFilterGoesByTheSubtasksAnEpisodeCompletes) {
+  Dataset data = synthetic({{-1, {S::Microwave, S::Kettle}}, {-1, {S::Microwave, S::TopBurner}}, {-1, {}}});
+  data.infos.erase("combination");
+  const Dataset kept = drop_kitchen_subtasks(data, {S::TopBurner}, "synthetic");
+  const auto summaries = summarize_kitchen_episodes(kept, "kept");
+  ASSERT_EQ(summaries.size(), 2u);
+  EXPECT_EQ(summaries[0].completed, (KitchenTask{S::Microwave, S::Kettle}));
+  EXPECT_TRUE(summaries[1].completed.empty());
+}
+
+TEST(KitchenData, SummaryListsSubtasksInTheOrderFirstCompleted) {
+  const Dataset data = synthetic({{3, {S::SlideCabinet, S::Microwave}}});
+  const auto s = summarize_kitchen_episodes(data, "synthetic");
+  ASSERT_EQ(s.size(), 1u);
+  EXPECT_EQ(s[0].combination, 3);
+  EXPECT_EQ(s[0].length, 4);
+  // Both complete at row 2; ties are listed in D4RL's element order.
+  EXPECT_EQ(s[0].completed, (KitchenTask{S::SlideCabinet, S::Microwave}));
+  EXPECT_EQ(s[0].completed_at, (std::vector<int64_t>{2, 2}));
+}
+
+TEST(KitchenData, WrongLayoutNamesTheFileAndTheKey) {
+  Dataset d;
+  d.observations = Array2D(3, 59);
+  d.actions = Array2D(3, 9);
+  expect_error([&] { check_kitchen_layout(d, "my_demos.h5"); }, {"my_demos.h5", "observations", "N x 60"});
+  d.observations = Array2D(3, 60);
+  d.actions = Array2D(3, 8);
+  expect_error([&] { check_kitchen_layout(d, "my_demos.h5"); }, {"my_demos.h5", "actions", "N x 9"});
+}
+
+TEST(KitchenData, AnExpertEpisodeIsTaggedRewardedInOrderAndEndsInATerminal) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  KitchenEpisodeConfig config;
+  config.model = model;
+  const KitchenTask task = kitchen_combinations()[1];  // microwave, bottom burner, light switch, slide
+  const Dataset d = generate_kitchen_episodes(task, 1, 4, config);
+  d.validate("expert episode");
+  ASSERT_GT(d.size(), 50);
+  EXPECT_EQ(d.terminals.back(), 1);
+  EXPECT_EQ(d.rewards.back(), 4.0);
+  EXPECT_TRUE(std::is_sorted(d.rewards.begin(), d.rewards.end()));
+  EXPECT_EQ(d.infos.at("combination").at(0, 0), 1.0);
+  const auto s = summarize_kitchen_episodes(d, "expert episode");
+  ASSERT_EQ(s.size(), 1u);
+  ASSERT_GE(s[0].completed.size(), 4u);
+  EXPECT_EQ(KitchenTask(s[0].completed.begin(), s[0].completed.begin() + 4), task);
+  // The goal block is D4RL's default in every row.
+  const auto goal = kitchen_goal_block(kitchen_default_goal());
+  for (int k = 0; k < kKitchenQposSize; ++k) EXPECT_EQ(d.observations.at(d.size() - 1, 30 + k), goal[static_cast<size_t>(k)]);
+}
+
+TEST(KitchenDataset, AKilledRunKeepsItsShardsAndARerunMakesOnlyTheMissingOnes) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  const fs::path dir = fs::temp_directory_path() / ("fist_kitchen_dataset_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  KitchenDatasetConfig c;
+  c.episodes_per_combination = 1;
+  c.demos = 1;
+  c.workers = 2;
+  c.episode.max_steps = 4;  // tiny episodes: this checks the files, not the expert
+  c.episode.model = model;
+  const auto first = generate_kitchen_dataset(dir.string(), c);
+  EXPECT_EQ(first.shards_made, 24);
+  const Dataset merged = read_d4rl((dir / "kitchen_data.h5").string());
+  EXPECT_EQ(split_episodes(merged).size(), 24u);
+
+  // As if killed after all but two shards: those two are made again, the rest kept, and the
+  // merged file comes out the same.
+  int removed = 0;
+  for (const auto& e : fs::directory_iterator(dir / "shards"))
+    if (e.path().extension() == ".h5" && removed < 2) {
+      fs::remove(e.path());
+      ++removed;
+    }
+  const auto second = generate_kitchen_dataset(dir.string(), c);
+  EXPECT_EQ(second.shards_made, 2);
+  EXPECT_EQ(second.shards_kept, 22);
+  EXPECT_TRUE(read_d4rl((dir / "kitchen_data.h5").string()) == merged);
+  for (int t = 1; t <= 4; ++t) {
+    EXPECT_TRUE(fs::exists(dir / "pretrain" / ("task" + std::to_string(t) + ".h5")));
+    EXPECT_TRUE(fs::exists(dir / "demos" / ("task" + std::to_string(t) + ".h5")));
+  }
+
+  // Other settings do not mix with these shards.
+  c.seed = 1;
+  expect_error([&] { generate_kitchen_dataset(dir.string(), c); }, {(dir / "shards").string(), "other settings"});
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace fist

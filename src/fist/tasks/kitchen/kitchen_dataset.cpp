@@ -1,0 +1,194 @@
+#include "fist/tasks/kitchen/kitchen_dataset.h"
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "fist/common/atomic_file.h"
+#include "fist/common/error.h"
+#include "fist/common/progress.h"
+#include "fist/common/rng.h"
+#include "fist/data/hdf5_io.h"
+#include "fist/tasks/kitchen/kitchen.h"
+
+namespace fist {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string two_digits(size_t i) {
+  char b[24];
+  std::snprintf(b, sizeof b, "%02zu", i);
+  return b;
+}
+
+nlohmann::json settings_of(const KitchenDatasetConfig& c) {
+  return {{"generator_version", kKitchenDataGeneratorVersion},
+          {"episodes_per_combination", c.episodes_per_combination},
+          {"seed", c.seed},
+          {"max_steps", c.episode.max_steps},
+          {"precision", c.episode.precision == Precision::Float32 ? "float32" : "float64"},
+          {"expert",
+           {{"speed_low", c.episode.expert.speed_low},
+            {"speed_high", c.episode.expert.speed_high},
+            {"jitter", c.episode.expert.jitter},
+            {"pause_probability", c.episode.expert.pause_probability},
+            {"pause_max", c.episode.expert.pause_max},
+            {"action_noise", c.episode.expert.action_noise},
+            {"retries", c.episode.expert.retries}}}};
+}
+
+}  // namespace
+
+KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const KitchenDatasetConfig& config) {
+  if (config.episodes_per_combination < 1) throw Error("Kitchen data: episodes per combination must be >= 1");
+  if (config.workers < 1) throw Error("Kitchen data: workers must be >= 1");
+  const auto start = std::chrono::steady_clock::now();
+  const auto& combinations = kitchen_combinations();
+  const fs::path shard_dir = fs::path(dir) / "shards";
+  fs::create_directories(shard_dir);
+
+  // Shards made with other settings are not mixed in: the settings file must match or be absent.
+  const nlohmann::json settings = settings_of(config);
+  const std::string settings_path = (shard_dir / "settings.json").string();
+  if (fs::exists(settings_path)) {
+    const nlohmann::json old = nlohmann::json::parse(read_text_file(settings_path));
+    if (old != settings)
+      throw Error("Kitchen data: " + shard_dir.string() + " holds shards made with other settings (" + old.dump() +
+                  "); remove the folder or use another --out");
+  } else {
+    write_text_atomically(settings_path, settings.dump(2) + "\n");
+  }
+
+  std::vector<std::string> shard_paths;
+  std::vector<size_t> missing;
+  for (size_t c = 0; c < combinations.size(); ++c) {
+    shard_paths.push_back((shard_dir / (two_digits(c) + "-" + kitchen_combination_name(combinations[c]) + ".h5")).string());
+    if (!fs::exists(shard_paths.back())) missing.push_back(c);
+  }
+
+  KitchenEpisodeConfig episode_config = config.episode;
+  if (!episode_config.model) episode_config.model = std::make_shared<const KitchenModel>(episode_config.model_folder);
+
+  KitchenDatasetSummary summary;
+  summary.shards_kept = static_cast<int>(combinations.size() - missing.size());
+  summary.shards_made = static_cast<int>(missing.size());
+  const int64_t total_episodes = static_cast<int64_t>(missing.size()) * config.episodes_per_combination;
+  std::atomic<size_t> next{0};
+  std::atomic<int64_t> done_episodes{0};
+  std::atomic<int> finished_workers{0};
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+  const auto work = [&]() {
+    struct Finish {
+      std::atomic<int>& n;
+      ~Finish() { ++n; }
+    } finish{finished_workers};
+    try {
+      for (;;) {
+        const size_t k = next.fetch_add(1);
+        if (k >= missing.size()) return;
+        const size_t c = missing[k];
+        const Dataset shard = generate_kitchen_episodes(combinations[c], config.episodes_per_combination,
+                                                        derive_seed(config.seed, c), episode_config);
+        WriteOptions w;
+        w.gzip = config.gzip;
+        write_d4rl(shard_paths[c], shard, w);
+        done_episodes += config.episodes_per_combination;
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = missing.size();  // the others stop after their shard
+    }
+  };
+  {
+    Progress progress("kitchen data", total_episodes, "episodes");
+    std::vector<std::thread> threads;
+    const int n = std::min<int>(config.workers, static_cast<int>(std::max<size_t>(missing.size(), 1)));
+    for (int i = 0; i < n; ++i) threads.emplace_back(work);
+    while (finished_workers < n) {
+      progress.tick(done_episodes);
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    for (auto& t : threads) t.join();
+    progress.finish();
+  }
+  if (failure) std::rethrow_exception(failure);
+
+  // Merge, filter, demos.
+  std::vector<Dataset> shards;
+  for (const auto& p : shard_paths) shards.push_back(read_d4rl(p));
+  const Dataset all = concatenate(shards);
+  WriteOptions w;
+  w.gzip = config.gzip;
+  write_d4rl((fs::path(dir) / "kitchen_data.h5").string(), all, w);
+  summary.rows = all.size();
+  summary.episodes = static_cast<int64_t>(split_episodes(all).size());
+
+  nlohmann::json json = {{"settings", settings}, {"rows", summary.rows}, {"episodes", summary.episodes}};
+  const auto summaries = summarize_kitchen_episodes(all, "kitchen_data.h5");
+  nlohmann::json per_combination = nlohmann::json::array();
+  std::vector<int64_t> tried(kitchen_subtasks().size(), 0), succeeded(kitchen_subtasks().size(), 0);
+  for (size_t c = 0; c < combinations.size(); ++c) {
+    int64_t n = 0, complete = 0, length = 0;
+    for (const auto& s : summaries) {
+      if (s.combination != static_cast<int>(c)) continue;
+      ++n;
+      length += s.length;
+      bool in_order = s.completed.size() >= combinations[c].size();
+      for (size_t i = 0; i < combinations[c].size() && in_order; ++i) in_order = s.completed[i] == combinations[c][i];
+      complete += in_order ? 1 : 0;
+      for (KitchenSubtask x : combinations[c]) {
+        ++tried[static_cast<size_t>(x)];
+        if (std::find(s.completed.begin(), s.completed.end(), x) != s.completed.end()) ++succeeded[static_cast<size_t>(x)];
+      }
+    }
+    per_combination.push_back({{"combination", kitchen_combination_name(combinations[c])},
+                               {"episodes", n},
+                               {"completed_in_order", complete},
+                               {"mean_length", n ? static_cast<double>(length) / n : 0.0}});
+  }
+  json["combinations"] = per_combination;
+  nlohmann::json per_subtask = nlohmann::json::object();
+  for (const auto& spec : kitchen_subtasks()) {
+    const size_t k = static_cast<size_t>(spec.id);
+    per_subtask[spec.name] = {{"episodes", tried[k]},
+                              {"success", tried[k] ? static_cast<double>(succeeded[k]) / tried[k] : 0.0}};
+  }
+  json["subtask_success"] = per_subtask;
+
+  nlohmann::json tasks = nlohmann::json::array();
+  const auto& paper = kitchen_paper_tasks();
+  for (size_t t = 0; t < paper.size(); ++t) {
+    const std::string key = "task" + std::to_string(t + 1);
+    const Dataset pretrain = drop_kitchen_subtasks(all, {paper[t].excluded}, "kitchen_data.h5");
+    write_d4rl((fs::path(dir) / "pretrain" / (key + ".h5")).string(), pretrain, w);
+    // Demos: their own seed stream (never the pretraining episodes' seeds).
+    const Dataset demos = generate_kitchen_episodes(paper[t].order, config.demos,
+                                                    derive_seed(config.seed ^ 0x64656d6f73ull, t), episode_config);
+    write_d4rl((fs::path(dir) / "demos" / (key + ".h5")).string(), demos, w);
+    tasks.push_back({{"task", paper[t].name},
+                     {"excluded", kitchen_subtask_name(paper[t].excluded)},
+                     {"pretrain_episodes", split_episodes(pretrain).size()},
+                     {"pretrain_rows", pretrain.size()},
+                     {"demos", split_episodes(demos).size()}});
+  }
+  json["tasks"] = tasks;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  json["seconds"] = summary.seconds;
+  json["shards_made"] = summary.shards_made;
+  json["shards_kept"] = summary.shards_kept;
+  summary.json = json.dump(2) + "\n";
+  write_text_atomically((fs::path(dir) / "summary.json").string(), summary.json);
+  return summary;
+}
+
+}  // namespace fist
