@@ -9,5 +9,6 @@ int maze_step_benchmark(const cli::Argv& argv);
 int control_step_benchmark(const cli::Argv& argv);
 int train_benchmark(const cli::Argv& argv);
 int kitchen_step_benchmark(const cli::Argv& argv);
+int kitchen_expert_benchmark(const cli::Argv& argv);
 
 }  // namespace fist::bench

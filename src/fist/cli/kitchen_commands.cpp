@@ -12,7 +12,9 @@
 #include "fist/common/progress.h"
 #include "fist/common/rng.h"
 #include "fist/tasks/kitchen/kitchen_data.h"
+#include "fist/data/hdf5_io.h"
 #include "fist/tasks/kitchen/kitchen_dataset.h"
+#include "fist/tasks/kitchen/kitchen_timeline.h"
 
 namespace fist::cli {
 namespace {
@@ -152,6 +154,30 @@ int data_command(const Argv& argv) {
   return 0;
 }
 
+int timeline_command(const Argv& argv) {
+  Args args("fist kitchen timeline FILE --out PNG [--episodes N] [--title T]",
+            "Draws which sub-tasks each episode of a Kitchen-layout file completes, and when: one row per "
+            "episode, a coloured segment per sub-task ending where it first counts as complete.");
+  args.positional("FILE", "a D4RL kitchen-layout HDF5 file (observations N x 60, actions N x 9)")
+      .required("out", "PNG to write (atomically)")
+      .option("episodes", "60", "draw the first this many episodes")
+      .option("title", "", "title (default: the file name)");
+  if (!args.parse(argv)) return 0;
+  const std::string path = args.str("FILE");
+  ReadOptions read;
+  read.load_infos = true;
+  const Dataset data = read_dataset(path, read);
+  check_kitchen_layout(data, path);
+  KitchenTimelineOptions o;
+  o.max_episodes = static_cast<int>(args.integer("episodes"));
+  o.title = args.str("title").empty() ? path : args.str("title");
+  const auto summaries = summarize_kitchen_episodes(data, path);
+  render_kitchen_timeline_png(summaries, o, args.str("out"));
+  std::printf("wrote %s (%zu of %zu episodes)\n", args.str("out").c_str(),
+              std::min(summaries.size(), static_cast<size_t>(std::max(o.max_episodes, 1))), summaries.size());
+  return 0;
+}
+
 }  // namespace
 
 int kitchen_command(const Argv& argv) {
@@ -159,6 +185,7 @@ int kitchen_command(const Argv& argv) {
                   {
                       {"expert", "run and measure the scripted expert", expert_command},
                       {"data", "generate the Kitchen data set, pretraining sets and demos", data_command},
+                      {"timeline", "draw the sub-tasks each episode of a Kitchen file completes, to PNG", timeline_command},
                   },
                   argv);
 }

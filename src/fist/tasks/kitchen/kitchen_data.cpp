@@ -145,6 +145,7 @@ Dataset generate_kitchen_episodes(const KitchenTask& task, int episodes, uint64_
       if (last) break;
     }
     if (progress) progress->tick(e + 1);
+    if (config.on_episode) config.on_episode();
   }
   return data;
 }
@@ -184,10 +185,10 @@ Dataset drop_kitchen_subtasks(const Dataset& data, const std::vector<KitchenSubt
   const auto summaries = summarize_kitchen_episodes(data, source);
   for (size_t i = 0; i < episodes.size(); ++i) {
     const KitchenEpisodeSummary& s = summaries[i];
-    const KitchenTask& touched =
-        s.combination >= 0 && s.combination < static_cast<int>(all.size()) ? all[static_cast<size_t>(s.combination)] : s.completed;
+    const bool tagged = s.combination >= 0 && s.combination < static_cast<int>(all.size());
+    const auto holds = [](const KitchenTask& t, KitchenSubtask x) { return std::find(t.begin(), t.end(), x) != t.end(); };
     const bool drop = std::any_of(excluded.begin(), excluded.end(), [&](KitchenSubtask x) {
-      return std::find(touched.begin(), touched.end(), x) != touched.end();
+      return holds(s.completed, x) || (tagged && holds(all[static_cast<size_t>(s.combination)], x));
     });
     if (!drop) kept.push_back(episodes[i]);
   }

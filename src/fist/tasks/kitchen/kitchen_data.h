@@ -4,6 +4,7 @@
 // layout tagged with their combination, pretraining sets that drop every combination holding an
 // excluded sub-task, and demonstrations of the paper's four tasks.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -48,6 +49,8 @@ struct KitchenEpisodeConfig {
   // A model already loaded (shared by worker threads; compiling takes about a second), used
   // instead of model_folder when set.
   std::shared_ptr<const KitchenModel> model;
+  // Called after every episode (e.g. to count them across worker threads for a progress line).
+  std::function<void()> on_episode;
   Precision precision = Precision::Float32;
 };
 
@@ -72,8 +75,9 @@ struct KitchenEpisodeSummary {
 // Throws fist::Error naming `source` unless observations have at least 30 columns.
 std::vector<KitchenEpisodeSummary> summarize_kitchen_episodes(const Dataset& data, const std::string& source);
 
-// The episodes whose combination holds none of `excluded` (by infos/combination when present,
-// otherwise by the sub-tasks each episode completes, as a file name would list them).
+// The episodes that touch none of `excluded`: an episode is dropped when its combination
+// (infos/combination, when present) holds one, as the paper filtered by file name, or when it
+// completes one anyway (the arm can knock the kettle to its goal on the way to a knob).
 Dataset drop_kitchen_subtasks(const Dataset& data, const std::vector<KitchenSubtask>& excluded,
                               const std::string& source);
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <set>
 
 #include <unistd.h>
@@ -13,6 +14,7 @@
 #include "fist/tasks/kitchen/kitchen.h"
 #include "fist/tasks/kitchen/kitchen_dataset.h"
 #include "fist/tasks/kitchen/kitchen_test_support.h"
+#include "fist/tasks/kitchen/kitchen_timeline.h"
 
 namespace fist {
 namespace {
@@ -85,6 +87,15 @@ TEST(KitchenData, FilterDropsEveryEpisodeWhoseCombinationHoldsTheExcludedSubtask
   }
 }
 
+TEST(KitchenData, FilterAlsoDropsAnEpisodeThatCompletesTheExcludedSubtaskByAccident) {
+  // Combination 1 (microwave, bottom burner, light switch, slide cabinet) holds no kettle, but
+  // the second episode moved the kettle to its goal on the way.
+  const Dataset data = synthetic({{1, {S::Microwave}}, {1, {S::Microwave, S::Kettle}}});
+  const auto kept = summarize_kitchen_episodes(drop_kitchen_subtasks(data, {S::Kettle}, "synthetic"), "kept");
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept[0].completed, (KitchenTask{S::Microwave}));
+}
+
 TEST(KitchenData, WithoutCombinationTagsTheFilterGoesByTheSubtasksAnEpisodeCompletes) {
   Dataset data = synthetic({{-1, {S::Microwave, S::Kettle}}, {-1, {S::Microwave, S::TopBurner}}, {-1, {}}});
   data.infos.erase("combination");
@@ -104,6 +115,28 @@ TEST(KitchenData, SummaryListsSubtasksInTheOrderFirstCompleted) {
   // Both complete at row 2; ties are listed in D4RL's element order.
   EXPECT_EQ(s[0].completed, (KitchenTask{S::SlideCabinet, S::Microwave}));
   EXPECT_EQ(s[0].completed_at, (std::vector<int64_t>{2, 2}));
+}
+
+TEST(KitchenTimeline, DrawsOneRowPerEpisodeToAPng) {
+  const Dataset data = synthetic({{0, {S::Microwave}}, {1, {S::Kettle, S::LightSwitch}}, {2, {}}});
+  const auto summaries = summarize_kitchen_episodes(data, "synthetic");
+  const fs::path png = fs::temp_directory_path() / ("fist_kitchen_timeline_" + std::to_string(::getpid()) + ".png");
+  KitchenTimelineOptions o;
+  o.title = "three episodes";
+  render_kitchen_timeline_png(summaries, o, png.string());
+  ASSERT_TRUE(fs::exists(png));
+  // A PNG: its signature, then the IHDR chunk with the width and a height of one row per episode.
+  std::ifstream in(png, std::ios::binary);
+  unsigned char head[24];
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  EXPECT_EQ(head[1], 'P');
+  EXPECT_EQ(head[2], 'N');
+  const int width = head[16] << 24 | head[17] << 16 | head[18] << 8 | head[19];
+  const int height = head[20] << 24 | head[21] << 16 | head[22] << 8 | head[23];
+  EXPECT_EQ(width, o.width);
+  EXPECT_EQ(height, 50 + 12 * 3 + 40 + 60);
+  fs::remove(png);
+  expect_error([&] { render_kitchen_timeline_png(summaries, o, "/proc/no/such/dir/t.png"); }, {"/proc/no/such/dir"});
 }
 
 TEST(KitchenData, WrongLayoutNamesTheFileAndTheKey) {

@@ -96,12 +96,13 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
         const size_t k = next.fetch_add(1);
         if (k >= missing.size()) return;
         const size_t c = missing[k];
+        KitchenEpisodeConfig counted = episode_config;
+        counted.on_episode = [&done_episodes] { ++done_episodes; };
         const Dataset shard = generate_kitchen_episodes(combinations[c], config.episodes_per_combination,
-                                                        derive_seed(config.seed, c), episode_config);
+                                                        derive_seed(config.seed, c), counted);
         WriteOptions w;
         w.gzip = config.gzip;
         write_d4rl(shard_paths[c], shard, w);
-        done_episodes += config.episodes_per_combination;
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(failure_mutex);

@@ -29,15 +29,15 @@ struct KitchenExpertOptions {
 
 struct KitchenWaypoint {
   GripperPose pose;
-  double speed = 0.3;        // m/s of the set point (orientation turns at 5 rad per metre)
+  double speed = 0.3;        // m/s of the set point (orientation turns at 8 rad per metre)
   double tolerance = 0.02;   // metres: reached when the end effector is this close
   int max_steps = 40;        // gives up on the waypoint after this many steps
   int pause = 0;             // steps to hold once reached
   // Part of the manipulation itself: also reached once the sub-task is complete with a margin
   // (distance below 0.6 of the completion radius), and then the rest of the manipulation is skipped.
   bool until_done = false;
-  // If set, the waypoint's position is recomputed every step from the scene (e.g. a point just
-  // ahead of a swinging door's handle), so that the hand keeps contact however the door lags.
+  // If set, the waypoint's position is recomputed every step from the scene (e.g. a point pressed
+  // into a swinging door's handle), so that the hand keeps contact however the door lags.
   std::function<std::array<double, 3>(const Kitchen&)> track;
 };
 
@@ -51,7 +51,7 @@ class KitchenExpert {
   void act(const Kitchen& env, double* action);
   // True when every sub-task of the plan has been scripted through (done or given up).
   bool finished() const { return current_ >= plan_.size(); }
-  // The sub-task being worked on (plan index), and how often each has been attempted.
+  // The sub-task being worked on (its index in the plan).
   size_t current() const { return current_; }
 
   // The arm posture the expert works in (its null-space target), reached joint by joint at the
