@@ -17,6 +17,7 @@ find_package(mujoco REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(nlohmann_json 3 REQUIRED)
 
 # One static library per layer, lowest first; each links only the layers below it, and
@@ -112,7 +113,7 @@ fist_layer(training DEPS fist_data fist_models)
 fist_layer(agents DEPS fist_training)
 fist_layer(evaluation DEPS fist_envs fist_agents PkgConfig::CAIRO)
 fist_layer(experiments DEPS fist_evaluation)
-fist_layer(tasks DEPS fist_experiments mujoco::mujoco PkgConfig::CAIRO)
+fist_layer(tasks DEPS fist_experiments mujoco::mujoco PkgConfig::CAIRO PkgConfig::OSMESA)
 fist_layer(cli DEPS fist_tasks)
 
 add_executable(fist src/fist/cli/main.cpp)

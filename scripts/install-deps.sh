@@ -10,6 +10,7 @@ packages=(
   libmujoco-dev libqhull-dev  # physics; Debian's MuJoCo CMake config needs Qhull
   libhdf5-dev           # D4RL / Minari dataset files
   libcairo2-dev         # PNG pictures of mazes and trajectories
+  libosmesa6-dev        # offscreen OpenGL in software, for MuJoCo's renderer without a display (Kitchen frames)
   nlohmann-json3-dev    # JSON configs and results
   libgtest-dev libbenchmark-dev
 )

@@ -14,6 +14,8 @@
 #include "fist/tasks/kitchen/kitchen_data.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/tasks/kitchen/kitchen_dataset.h"
+#include "fist/tasks/kitchen/kitchen.h"
+#include "fist/tasks/kitchen/kitchen_render.h"
 #include "fist/tasks/kitchen/kitchen_timeline.h"
 
 namespace fist::cli {
@@ -178,6 +180,57 @@ int timeline_command(const Argv& argv) {
   return 0;
 }
 
+int render_command(const Argv& argv) {
+  Args args("fist kitchen render FILE --out PNG [--episode E] [--steps 0,60,120,180]",
+            "Renders frames of one episode of a Kitchen-layout file with MuJoCo's renderer, offscreen in software "
+            "(no display needed), side by side in one PNG. States come from infos/qpos, or from the observations' "
+            "first 30 values (the noisy qpos) when the file has no infos/qpos.");
+  args.positional("FILE", "a D4RL kitchen-layout HDF5 file")
+      .required("out", "PNG to write (atomically)")
+      .option("episode", "0", "episode number in the file")
+      .option("steps", "0,60,120,180,240", "steps of the episode to draw (comma separated; past the end: its last row)")
+      .option("model", "", "Kitchen model folder in D4RL's d4rl/kitchen/ layout (default: $FIST_KITCHEN_MODEL_DIR)")
+      .option("size", "480", "width of each frame in pixels (height 3/4 of it)")
+      .option("title", "", "title (default: the file and episode)");
+  if (!args.parse(argv)) return 0;
+  const std::string path = args.str("FILE");
+  const Dataset data = read_dataset(path);
+  check_kitchen_layout(data, path);
+  const auto episodes = split_episodes(data);
+  const int64_t e = args.integer("episode");
+  if (e < 0 || e >= static_cast<int64_t>(episodes.size()))
+    throw Error("--episode " + std::to_string(e) + ": " + path + " has " + std::to_string(episodes.size()) + " episodes");
+  const Episode& episode = episodes[static_cast<size_t>(e)];
+  const auto qpos = data.infos.find("qpos");
+  const bool true_state = qpos != data.infos.end() && qpos->second.cols == Kitchen::kQpos;
+  std::vector<KitchenFrame> frames;
+  std::stringstream in(args.str("steps"));
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    int64_t step = 0;
+    try {
+      step = std::stoll(item);
+    } catch (const std::exception&) {
+      throw Error("--steps: '" + item + "' is not a step number (expected e.g. 0,60,120)");
+    }
+    if (step < 0) throw Error("--steps: " + item + " is negative");
+    const int64_t row = std::min(episode.begin + step, episode.end - 1);
+    KitchenFrame f;
+    const double* q = true_state ? qpos->second.row(row) : data.observations.row(row);
+    std::copy(q, q + Kitchen::kQpos, f.qpos.begin());
+    f.caption = "step " + std::to_string(row - episode.begin) + ", reward " +
+                std::to_string(static_cast<int>(data.rewards[static_cast<size_t>(row)]));
+    frames.push_back(f);
+  }
+  KitchenRenderOptions o;
+  o.width = static_cast<int>(args.integer("size"));
+  o.height = o.width * 3 / 4;
+  o.title = args.str("title").empty() ? path + ", episode " + std::to_string(e) : args.str("title");
+  render_kitchen_frames_png(std::make_shared<const KitchenModel>(args.str("model")), frames, o, args.str("out"));
+  std::printf("wrote %s (%zu frames)\n", args.str("out").c_str(), frames.size());
+  return 0;
+}
+
 }  // namespace
 
 int kitchen_command(const Argv& argv) {
@@ -186,6 +239,7 @@ int kitchen_command(const Argv& argv) {
                       {"expert", "run and measure the scripted expert", expert_command},
                       {"data", "generate the Kitchen data set, pretraining sets and demos", data_command},
                       {"timeline", "draw the sub-tasks each episode of a Kitchen file completes, to PNG", timeline_command},
+                      {"render", "render frames of a Kitchen episode offscreen (MuJoCo, OSMesa) to PNG", render_command},
                   },
                   argv);
 }

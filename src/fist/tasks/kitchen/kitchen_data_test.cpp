@@ -1,5 +1,6 @@
 #include "fist/tasks/kitchen/kitchen_data.h"
 
+#include <cairo.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include "fist/tasks/kitchen/kitchen.h"
 #include "fist/tasks/kitchen/kitchen_dataset.h"
 #include "fist/tasks/kitchen/kitchen_test_support.h"
+#include "fist/tasks/kitchen/kitchen_render.h"
 #include "fist/tasks/kitchen/kitchen_timeline.h"
 
 namespace fist {
@@ -137,6 +139,37 @@ TEST(KitchenTimeline, DrawsOneRowPerEpisodeToAPng) {
   EXPECT_EQ(height, 50 + 12 * 3 + 40 + 60);
   fs::remove(png);
   expect_error([&] { render_kitchen_timeline_png(summaries, o, "/proc/no/such/dir/t.png"); }, {"/proc/no/such/dir"});
+}
+
+TEST(KitchenRender, DrawsTheResetAndAnOpenedMicrowaveDifferently) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  KitchenFrame closed, opened;
+  std::copy(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end(), closed.qpos.begin());
+  opened = closed;
+  opened.qpos[22] = -1.0;  // the microwave door
+  const fs::path png = fs::temp_directory_path() / ("fist_kitchen_render_" + std::to_string(::getpid()) + ".png");
+  KitchenRenderOptions o;
+  o.width = 160;
+  o.height = 120;
+  render_kitchen_frames_png(model, {closed, opened}, o, png.string());
+  cairo_surface_t* s = cairo_image_surface_create_from_png(png.string().c_str());
+  ASSERT_EQ(cairo_surface_status(s), CAIRO_STATUS_SUCCESS);
+  EXPECT_EQ(cairo_image_surface_get_width(s), 320);
+  const unsigned char* d = cairo_image_surface_get_data(s);
+  const int stride = cairo_image_surface_get_stride(s);
+  // The two frames differ (the door), and neither is one flat colour.
+  int64_t differing = 0, distinct_left = 0;
+  for (int y = 0; y < 120; ++y)
+    for (int x = 0; x < 160; ++x) {
+      const uint32_t a = *reinterpret_cast<const uint32_t*>(d + y * stride + 4 * x);
+      const uint32_t b = *reinterpret_cast<const uint32_t*>(d + y * stride + 4 * (x + 160));
+      differing += a != b;
+      distinct_left += a != *reinterpret_cast<const uint32_t*>(d);
+    }
+  cairo_surface_destroy(s);
+  fs::remove(png);
+  EXPECT_GT(differing, 100);
+  EXPECT_GT(distinct_left, 5000);
 }
 
 TEST(KitchenData, WrongLayoutNamesTheFileAndTheKey) {
