@@ -79,7 +79,7 @@ int expert_command(const Argv& argv) {
   const int episodes = static_cast<int>(args.integer("episodes"));
   const int64_t within = args.integer("within");
 
-  std::vector<int64_t> tried(kitchen_subtasks().size(), 0), succeeded(kitchen_subtasks().size(), 0);
+  KitchenSubtaskTally tally;
   nlohmann::json results = nlohmann::json::array();
   std::printf("%-58s %9s %9s %11s %10s\n", "task", "episodes", "in order", "in time", "mean steps");
   for (size_t k = 0; k < tasks.size(); ++k) {
@@ -98,10 +98,7 @@ int expert_command(const Argv& argv) {
       in_order += terminal ? 1 : 0;
       in_time += terminal && done_at >= 0 && done_at <= within ? 1 : 0;
       steps += done_at >= 0 ? done_at : s.length;
-      for (KitchenSubtask x : tasks[k]) {
-        ++tried[static_cast<size_t>(x)];
-        if (std::find(s.completed.begin(), s.completed.end(), x) != s.completed.end()) ++succeeded[static_cast<size_t>(x)];
-      }
+      tally.add(s, tasks[k]);
     }
     const double n = static_cast<double>(summaries.size());
     std::printf("%-58s %9zu %9.2f %11.2f %10.1f\n", kitchen_combination_name(tasks[k]).c_str(), summaries.size(),
@@ -118,10 +115,10 @@ int expert_command(const Argv& argv) {
   nlohmann::json per_subtask = nlohmann::json::object();
   for (const auto& spec : kitchen_subtasks()) {
     const size_t i = static_cast<size_t>(spec.id);
-    if (!tried[i]) continue;
-    const double rate = static_cast<double>(succeeded[i]) / tried[i];
-    std::printf("  %-14s %6.3f (%lld episodes)\n", spec.name, rate, static_cast<long long>(tried[i]));
-    per_subtask[spec.name] = {{"success", rate}, {"episodes", tried[i]}};
+    if (!tally.tried[i]) continue;
+    const double rate = static_cast<double>(tally.succeeded[i]) / tally.tried[i];
+    std::printf("  %-14s %6.3f (%lld episodes)\n", spec.name, rate, static_cast<long long>(tally.tried[i]));
+    per_subtask[spec.name] = {{"success", rate}, {"episodes", tally.tried[i]}};
   }
   if (!args.str("json").empty())
     write_text_atomically(args.str("json"), nlohmann::json{{"tasks", results}, {"subtasks", per_subtask}}.dump(2) + "\n");

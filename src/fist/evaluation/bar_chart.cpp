@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <memory>
 
-#include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
+#include "fist/evaluation/png_file.h"
 
 namespace fist {
 namespace {
@@ -118,11 +118,7 @@ void render_bar_chart_png(const std::vector<BarGroup>& groups, const BarChartOpt
     cairo_show_text(cr, o.series[s].c_str());
   }
 
-  cairo_status_t status = CAIRO_STATUS_SUCCESS;
-  write_atomically(path, [&](const std::string& tmp) {
-    status = cairo_surface_write_to_png(surface.get(), tmp.c_str());
-    if (status != CAIRO_STATUS_SUCCESS) throw Error(path + ": cannot write PNG: " + cairo_status_to_string(status));
-  });
+  write_png_atomically(surface.get(), path);
 }
 
 }  // namespace fist

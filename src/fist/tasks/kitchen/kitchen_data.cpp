@@ -112,6 +112,9 @@ Dataset generate_kitchen_episodes(const KitchenTask& task, int episodes, uint64_
     a.values.insert(a.values.end(), row, row + a.cols);
     ++a.rows;
   };
+  Array2D& combination_info = data.infos["combination"];
+  Array2D& qpos_info = data.infos["qpos"];
+  Array2D& qvel_info = data.infos["qvel"];
 
   double observation[Kitchen::kObservationSize], action[Kitchen::kRobotDofs];
   for (int e = 0; e < episodes; ++e) {
@@ -127,9 +130,9 @@ Dataset generate_kitchen_episodes(const KitchenTask& task, int episodes, uint64_
     for (int t = 0; t < config.max_steps; ++t) {
       env.observation(observation);
       push_row(data.observations, observation);
-      push_row(data.infos["qpos"], env.qpos());
-      push_row(data.infos["qvel"], env.qvel());
-      push_row(data.infos["combination"], &combination);
+      push_row(qpos_info, env.qpos());
+      push_row(qvel_info, env.qvel());
+      push_row(combination_info, &combination);
       expert.act(env, action);
       push_row(data.actions, action);
       env.step(action);
@@ -181,18 +184,23 @@ Dataset drop_kitchen_subtasks(const Dataset& data, const std::vector<KitchenSubt
                               const std::string& source) {
   const auto& all = kitchen_combinations();
   std::vector<Episode> kept;
-  const auto episodes = split_episodes(data);
-  const auto summaries = summarize_kitchen_episodes(data, source);
-  for (size_t i = 0; i < episodes.size(); ++i) {
-    const KitchenEpisodeSummary& s = summaries[i];
+  for (const KitchenEpisodeSummary& s : summarize_kitchen_episodes(data, source)) {
     const bool tagged = s.combination >= 0 && s.combination < static_cast<int>(all.size());
     const auto holds = [](const KitchenTask& t, KitchenSubtask x) { return std::find(t.begin(), t.end(), x) != t.end(); };
     const bool drop = std::any_of(excluded.begin(), excluded.end(), [&](KitchenSubtask x) {
       return holds(s.completed, x) || (tagged && holds(all[static_cast<size_t>(s.combination)], x));
     });
-    if (!drop) kept.push_back(episodes[i]);
+    if (!drop) kept.push_back({s.begin, s.begin + s.length});
   }
   return select_episodes(data, kept);
+}
+
+void KitchenSubtaskTally::add(const KitchenEpisodeSummary& summary, const KitchenTask& task) {
+  for (KitchenSubtask x : task) {
+    const size_t k = static_cast<size_t>(x);
+    ++tried[k];
+    if (std::find(summary.completed.begin(), summary.completed.end(), x) != summary.completed.end()) ++succeeded[k];
+  }
 }
 
 void check_kitchen_layout(const Dataset& data, const std::string& source) {

@@ -31,7 +31,7 @@ const std::vector<KitchenTask>& kitchen_combinations();
 // the sub-tasks.
 std::string kitchen_combination_name(const KitchenTask& task);
 
-// The paper's four tasks (FACTS of docs/design.md, Kitchen): the order that is scored and the
+// The paper's four tasks (docs/design.md, Kitchen): the order that is scored and the
 // sub-task that pretraining excludes.
 struct KitchenPaperTask {
   const char* name;  // "microwave-kettle-top_burner-light_switch"
@@ -74,6 +74,14 @@ struct KitchenEpisodeSummary {
 };
 // Throws fist::Error naming `source` unless observations have at least 30 columns.
 std::vector<KitchenEpisodeSummary> summarize_kitchen_episodes(const Dataset& data, const std::string& source);
+
+// Per sub-task (indexed as kitchen_subtasks()), how many episodes had it in their task and how
+// many of those completed it: adds episode `summary`, whose task was `task`.
+struct KitchenSubtaskTally {
+  std::vector<int64_t> tried = std::vector<int64_t>(kKitchenSubtaskCount, 0);
+  std::vector<int64_t> succeeded = std::vector<int64_t>(kKitchenSubtaskCount, 0);
+  void add(const KitchenEpisodeSummary& summary, const KitchenTask& task);
+};
 
 // The episodes that touch none of `excluded`: an episode is dropped when its combination
 // (infos/combination, when present) holds one, as the paper filtered by file name, or when it

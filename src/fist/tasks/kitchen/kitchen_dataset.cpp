@@ -137,7 +137,7 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
   nlohmann::json json = {{"settings", settings}, {"rows", summary.rows}, {"episodes", summary.episodes}};
   const auto summaries = summarize_kitchen_episodes(all, "kitchen_data.h5");
   nlohmann::json per_combination = nlohmann::json::array();
-  std::vector<int64_t> tried(kitchen_subtasks().size(), 0), succeeded(kitchen_subtasks().size(), 0);
+  KitchenSubtaskTally tally;
   for (size_t c = 0; c < combinations.size(); ++c) {
     int64_t n = 0, complete = 0, length = 0;
     for (const auto& s : summaries) {
@@ -147,10 +147,7 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
       bool in_order = s.completed.size() >= combinations[c].size();
       for (size_t i = 0; i < combinations[c].size() && in_order; ++i) in_order = s.completed[i] == combinations[c][i];
       complete += in_order ? 1 : 0;
-      for (KitchenSubtask x : combinations[c]) {
-        ++tried[static_cast<size_t>(x)];
-        if (std::find(s.completed.begin(), s.completed.end(), x) != s.completed.end()) ++succeeded[static_cast<size_t>(x)];
-      }
+      tally.add(s, combinations[c]);
     }
     per_combination.push_back({{"combination", kitchen_combination_name(combinations[c])},
                                {"episodes", n},
@@ -161,8 +158,8 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
   nlohmann::json per_subtask = nlohmann::json::object();
   for (const auto& spec : kitchen_subtasks()) {
     const size_t k = static_cast<size_t>(spec.id);
-    per_subtask[spec.name] = {{"episodes", tried[k]},
-                              {"success", tried[k] ? static_cast<double>(succeeded[k]) / tried[k] : 0.0}};
+    per_subtask[spec.name] = {{"episodes", tally.tried[k]},
+                              {"success", tally.tried[k] ? static_cast<double>(tally.succeeded[k]) / tally.tried[k] : 0.0}};
   }
   json["subtask_success"] = per_subtask;
 

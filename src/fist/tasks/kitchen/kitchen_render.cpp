@@ -6,8 +6,8 @@
 
 #include <algorithm>
 
-#include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
+#include "fist/evaluation/png_file.h"
 #include "fist/tasks/kitchen/kitchen.h"
 
 namespace fist {
@@ -91,11 +91,7 @@ void render_kitchen_frames_png(const std::shared_ptr<const KitchenModel>& model,
   mjr_freeContext(&gl);
   mjv_freeScene(&scene);
 
-  cairo_status_t status = CAIRO_STATUS_SUCCESS;
-  write_atomically(path, [&](const std::string& tmp) {
-    status = cairo_surface_write_to_png(surface.get(), tmp.c_str());
-    if (status != CAIRO_STATUS_SUCCESS) throw Error(path + ": cannot write PNG: " + cairo_status_to_string(status));
-  });
+  write_png_atomically(surface.get(), path);
 }
 
 }  // namespace fist

@@ -4,6 +4,7 @@
 // for, the completion test, the goal block of the observation, and the reward that counts
 // sub-tasks in the task's order.
 #include <array>
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,8 @@ struct KitchenSubtaskSpec {
 constexpr double kKitchenCompletionRadius = 0.3;
 // An evaluation episode: at most this many control steps; done when every sub-task has counted.
 constexpr int kKitchenEpisodeSteps = 280;
-constexpr int kKitchenQposSize = 30;  // the observation's qpos part (9 robot + 21 object)
+constexpr int kKitchenQposSize = 30;
+constexpr size_t kKitchenSubtaskCount = 7;  // the observation's qpos part (9 robot + 21 object)
 
 // All seven, in D4RL's element order.
 const std::vector<KitchenSubtaskSpec>& kitchen_subtasks();

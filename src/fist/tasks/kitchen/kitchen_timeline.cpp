@@ -5,8 +5,7 @@
 #include <algorithm>
 #include <memory>
 
-#include "fist/common/atomic_file.h"
-#include "fist/common/error.h"
+#include "fist/evaluation/png_file.h"
 
 namespace fist {
 
@@ -91,11 +90,7 @@ void render_kitchen_timeline_png(const std::vector<KitchenEpisodeSummary>& episo
     cairo_show_text(cr, specs[s].name);
   }
 
-  cairo_status_t status = CAIRO_STATUS_SUCCESS;
-  write_atomically(path, [&](const std::string& tmp) {
-    status = cairo_surface_write_to_png(surface.get(), tmp.c_str());
-    if (status != CAIRO_STATUS_SUCCESS) throw Error(path + ": cannot write PNG: " + cairo_status_to_string(status));
-  });
+  write_png_atomically(surface.get(), path);
 }
 
 }  // namespace fist

@@ -6,8 +6,7 @@
 #include <cmath>
 #include <memory>
 
-#include "fist/common/atomic_file.h"
-#include "fist/common/error.h"
+#include "fist/evaluation/png_file.h"
 
 namespace fist {
 namespace {
@@ -161,13 +160,7 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
     cairo_show_text(cr, options.shaded_label.c_str());
   }
   cairo_destroy(cr);
-  cairo_surface_flush(surface);
-  cairo_status_t status = CAIRO_STATUS_SUCCESS;
-  write_atomically(path, [&](const std::string& tmp) {
-    status = cairo_surface_write_to_png(surface, tmp.c_str());
-    if (status != CAIRO_STATUS_SUCCESS)
-      throw Error("cannot write PNG '" + path + "': " + cairo_status_to_string(status));
-  });
+  write_png_atomically(surface, path);
 }
 
 std::vector<Path2D> episode_paths(const Dataset& data, const std::vector<Episode>& episodes, size_t max_paths,
