@@ -88,6 +88,18 @@ int expert_command(const Argv& argv) {
     progress.finish();
     const auto summaries = summarize_kitchen_episodes(data, "expert episodes");
     int64_t in_order = 0, in_time = 0, steps = 0;
+    // Steps each sub-task took, counted from the completion of the one before it (from the start
+    // for the first), over the episodes that completed the task in order.
+    std::vector<double> split(tasks[k].size(), 0.0);
+    int64_t split_episodes = 0;
+    for (const auto& s : summaries) {
+      if (s.completed.size() < tasks[k].size() ||
+          !std::equal(tasks[k].begin(), tasks[k].end(), s.completed.begin()))
+        continue;
+      for (size_t i = 0; i < tasks[k].size(); ++i)
+        split[i] += static_cast<double>(s.completed_at[i] - (i == 0 ? 0 : s.completed_at[i - 1]));
+      ++split_episodes;
+    }
     for (const auto& s : summaries) {
       // Done in order: the episode ends in a terminal; in time: the reward reached the task's
       // length within `within` steps.
@@ -103,8 +115,19 @@ int expert_command(const Argv& argv) {
     const double n = static_cast<double>(summaries.size());
     std::printf("%-58s %9zu %9.2f %11.2f %10.1f\n", kitchen_combination_name(tasks[k]).c_str(), summaries.size(),
                 in_order / n, in_time / n, steps / n);
+    nlohmann::json split_json = nlohmann::json::object();
+    if (split_episodes > 0) {
+      std::printf("  steps per sub-task (from the one before):");
+      for (size_t i = 0; i < split.size(); ++i) {
+        const double mean = split[i] / static_cast<double>(split_episodes);
+        std::printf("%s %s %.1f", i == 0 ? "" : ",", kitchen_subtask(tasks[k][i]).name, mean);
+        split_json[kitchen_subtask(tasks[k][i]).name] = mean;
+      }
+      std::printf("\n");
+    }
     std::fflush(stdout);
     results.push_back({{"task", kitchen_combination_name(tasks[k])},
+                       {"mean_steps_per_subtask", split_json},
                        {"episodes", summaries.size()},
                        {"completed_in_order", in_order / n},
                        {"completed_within", in_time / n},

@@ -128,10 +128,11 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
   const Vec3 handle = env.handle_position(id);
   const double* q = env.qpos();
   std::vector<KitchenWaypoint> w;
-  // Between two sub-tasks the hand passes a point drawn back toward the robot (y <= 0.35), half
-  // way to the next one, so that no straight move cuts through the kettle or a door; the
-  // kettle is taken from above, so the hand turns down on the way there. (Added below, once
-  // the first waypoint of the sub-task is known.)
+  // Between two sub-tasks the hand passes a point drawn near half way to the next one (added
+  // below, once the first waypoint of the sub-task is known); the kettle is taken from above, so
+  // the hand turns down on the way there. (Drawing that point back toward the robot cost about 16
+  // of a 300-step episode in joint travel on the way from the kettle to the slide cabinet, and
+  // no sub-task needed it.)
   const Quat via_orientation = id == KitchenSubtask::Kettle ? tilted_down(kKettleTilt) : forward_orientation();
   switch (id) {
     case KitchenSubtask::BottomBurner:
@@ -193,11 +194,15 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       const Vec3 left_of = {-0.055, 0.0, 0.0};
       const Vec3 start = add(handle, left_of);
       w.push_back(waypoint(add(add(start, {-0.02, -0.08, 0}), jitter()), forward_orientation(), kClosed, fast, kPassing));
-      w.push_back(waypoint(start, forward_orientation(), kClosed, slow, 0.03, 8));
+      // (The fingers meet the bar short of `start`: give up on it after 3 steps.)
+      w.push_back(waypoint(start, forward_orientation(), kClosed, slow, 0.03, 3));
       KitchenWaypoint push = manipulation(waypoint(start, forward_orientation(), kClosed, slow, 0.0, 60));
-      const double press = rng_.uniform(0.08, 0.1);  // metres into the handle: the arm's lag is the push
+      // Metres into the handle (the arm's lag is the push), to the right and half as much toward
+      // the robot: pushed only to the right, the bar is pushed toward the hinge at first and turns
+      // the door slowly; the friction of the fingers on it adds to the turning force.
+      const double press = rng_.uniform(0.08, 0.1);
       push.track = [anchor, handle, angle, left_of, press](const Kitchen& scene) {
-        return add(add(turned_about(handle, anchor, scene.qpos()[21] - angle), left_of), {press, 0.0, 0.0});
+        return add(add(turned_about(handle, anchor, scene.qpos()[21] - angle), left_of), {press, -0.5 * press, 0.0});
       };
       w.push_back(push);
       KitchenWaypoint away = waypoint(start, forward_orientation(), kClosed, fast, kPassing);
@@ -270,8 +275,7 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
   }
   const Vec3 from = env.end_effector_position(), to = w.front().pose.position;
   if (distance(from, to) > 0.25) {
-    Vec3 middle = add(scaled(add(from, to), 0.5), scaled(jitter(), 3.0));
-    middle[1] = std::min(middle[1], 0.35);
+    const Vec3 middle = add(scaled(add(from, to), 0.5), scaled(jitter(), 3.0));
     w.insert(w.begin(), waypoint(middle, via_orientation, w.front().pose.finger, fast, 0.15));
   }
   return w;
