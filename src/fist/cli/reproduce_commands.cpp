@@ -58,8 +58,11 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("seeds", "3", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
       .option("starts", "", "start states a drawn protocol draws per evaluation seed (default: the budget's)")
       .option("runs", "", "runs of every start (default: the budget's)")
+      .option("demos", "", "a demo file of your own (D4RL layout) instead of the generated demos; one " + kind + " only")
       .flag("quiet", "no progress lines");
   if (!args.parse(argv)) return 0;
+  if (!args.str("demos").empty() && args.str(kind) == "all")
+    throw Error("--demos holds the demos of one " + kind + ": name it with --" + kind + " instead of all");
   std::vector<std::string> variants = task.variants();
   if (args.str(kind) != "all") {
     task.check_variant(args.str(kind));
@@ -74,6 +77,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
   o.progress = !args.is_set("quiet");
   o.methods = parse_method_list(task_method_list(task), args.str("methods"));
   o.seeds = static_cast<int>(args.integer("seeds"));
+  o.demos_file = args.str("demos");
   if (o.seeds < 1) throw Error("--seeds must be at least 1, got " + args.str("seeds"));
   if (!args.str("starts").empty()) o.budget.eval_starts = static_cast<int>(args.integer("starts"));
   if (!args.str("runs").empty()) o.budget.eval_runs = static_cast<int>(args.integer("runs"));

@@ -3,6 +3,7 @@
 // interface): sizes, reset to a given start, step, observation, and the full simulator state.
 // Plain arrays in and out, no allocation per step, so a policy can run inside a control loop.
 // What counts as success, reward or a finished episode is the task's episode scorer, not this.
+#include <cstdint>
 #include <vector>
 
 namespace fist {
@@ -16,6 +17,10 @@ class Environment {
   // The length of a start state (the task's own layout, e.g. PointMaze (x, y, vx, vy)).
   virtual int start_size() const = 0;
 
+  // Seeds the environment's own randomness (e.g. observation noise) for the episode that the next
+  // reset_to begins, so that an episode does not depend on which episodes ran before it in the
+  // same environment. Deterministic environments ignore it.
+  virtual void seed_episode(uint64_t /*seed*/) {}
   // Puts the system in `start` (start_size() values), at rest otherwise.
   virtual void reset_to(const double* start) = 0;
   // Applies `action` (action_size() values; clipped to the valid range) for one control step.

@@ -89,6 +89,7 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
     out.start = e / config.runs;
     out.run = e % config.runs;
     Environment& env = *envs[sb];
+    env.seed_episode(derive_seed(config.seed ^ 0x656e76ull, static_cast<uint64_t>(e)));  // "env"
     env.reset_to(starts[static_cast<size_t>(out.start)].data());
     double* o = &obs[sb * static_cast<size_t>(S)];
     env.observation(o);

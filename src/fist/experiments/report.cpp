@@ -103,10 +103,15 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
         " distance steps, fine-tuning " + std::to_string(static_cast<int>(budget.finetune_epochs)) +
         " epochs over the demos' windows (batch 128); every start runs " + std::to_string(budget.eval_runs) +
         " times, capped at " + std::to_string(budget.max_steps) + " steps. ";
-  for (const auto& p : protocols) md += p.description + " ";
-  md += "A drawn protocol draws " + std::to_string(budget.eval_starts) +
-        " new starts for every evaluation seed (every method of a seed meets the same ones). The table shows the "
-        "first method: the mean across seeds +- the standard deviation of the seeds' means";
+  bool drawn = false;
+  for (const auto& p : protocols) {
+    md += p.description + " ";
+    drawn = drawn || p.drawn;
+  }
+  if (drawn)
+    md += "A drawn protocol draws " + std::to_string(budget.eval_starts) +
+          " new starts for every evaluation seed (every method of a seed meets the same ones). ";
+  md += "The table shows the first method: the mean across seeds +- the standard deviation of the seeds' means";
   if (has_reference) md += "; the " + results.front().reference_name + " ran from the same starts";
   if (has_solved) md += "; a start is solved when it succeeds in every run (all seeds' starts counted)";
   md += "; the wall time is that of the last `fist reproduce` run of the " + kind +

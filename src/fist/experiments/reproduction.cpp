@@ -16,6 +16,7 @@
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/experiments/stage_cache.h"
+#include "fist/training/checkpoint.h"
 #include "fist/training/distance_trainer.h"
 #include "fist/training/skill_trainer.h"
 
@@ -189,7 +190,10 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   for (const auto& m : o.methods) find_method(methods, m);  // unknown names fail before any work
   const std::string dir = o.work_dir + "/" + o.variant;
   fs::create_directories(dir);
-  const std::string out_dir = results_dir(dir, o.finetune);
+  // A user's demo file: its runs and results go to <variant>/demos-<hash of the file>, beside the
+  // shared data and pretraining; fine-tuning is keyed by the demos as always.
+  const std::string user_demos_tag = o.demos_file.empty() ? "" : "demos-" + file_fingerprint(o.demos_file).substr(0, 8);
+  const std::string out_dir = results_dir(user_demos_tag.empty() ? dir : dir + "/" + user_demos_tag, o.finetune);
   fs::create_directories(out_dir);
   VariantResult result;
   result.task = task.name();
@@ -211,20 +215,29 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   };
 
   // 1. The offline data and the demos, from the task's generators.
-  const std::string data_path = dir + "/data.h5", demos_path = dir + "/demos.h5";
+  const std::string data_path = dir + "/data.h5";
+  const std::string demos_path = user_demos_tag.empty() ? dir + "/demos.h5" : dir + "/" + user_demos_tag + "/demos.h5";
   const std::string data_key = task.data_settings(o.variant, o.budget, o.seed);
-  const std::string demos_key = task.demo_settings(o.variant, o.seed);
+  // A user's demo file is keyed by its path and its contents' hash, so an edited file is read anew.
+  Dataset user_demos;
+  std::string demos_key = task.demo_settings(o.variant, o.seed);
+  if (!o.demos_file.empty()) {
+    user_demos = read_dataset(o.demos_file);
+    task.check_demos(user_demos, o.demos_file);
+    demos_key = nlohmann::json{{"file", o.demos_file}, {"content", file_fingerprint(o.demos_file)}}.dump();
+  }
   stage("offline data", [&] {
     return cached_file_stage(dir + "/data.stage.json", data_path, data_key, [&] {
       Progress p(task.name() + " data", o.budget.transitions, "transitions", o.progress);
-      const Dataset d = task.generate_data(o.variant, o.budget, o.seed, &p);
+      const Dataset d = task.generate_data(o.variant, o.budget, o.seed, &p, o.work_dir + "/shared");
       p.finish();
       write_d4rl(data_path, d);
     });
   });
   stage("demos", [&] {
-    return cached_file_stage(dir + "/demos.stage.json", demos_path, demos_key,
-                             [&] { write_d4rl(demos_path, task.generate_demos(o.variant, o.seed)); });
+    return cached_file_stage(demos_path.substr(0, demos_path.size() - 3) + ".stage.json", demos_path, demos_key, [&] {
+      write_d4rl(demos_path, o.demos_file.empty() ? task.generate_demos(o.variant, o.seed) : user_demos);
+    });
   });
   const Dataset data = read_dataset(data_path);
   const Dataset demos = read_dataset(demos_path);

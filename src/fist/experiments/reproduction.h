@@ -24,6 +24,9 @@ struct ReproductionOptions {
   // Seeds seed, seed+1, ...: each fine-tunes, trains the method's own models and evaluates anew;
   // the data, demos and pretrained models are shared (seed `seed`).
   int seeds = 1;
+  // A user's demo file (D4RL layout, checked by Task::check_demos) instead of the task's
+  // generated demos; empty: generate them.
+  std::string demos_file;
 };
 
 // Where a variant's results go: <variant_dir> when every parameter is fine-tuned (the paper), and

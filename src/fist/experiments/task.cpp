@@ -14,6 +14,11 @@ void Task::check_variant(const std::string& variant) const {
   throw Error("unknown " + title() + " " + variant_kind() + " '" + variant + "' (expected one of: " + list + ")");
 }
 
+void Task::check_demos(const Dataset& demos, const std::string& source) const {
+  demos.validate(source);
+  if (demos.size() == 0) throw Error(source + ": the demo file holds no rows");
+}
+
 std::vector<Method> task_method_list(const Task& task) {
   std::vector<Method> methods = generic_methods();
   for (auto& m : task.task_methods()) methods.push_back(std::move(m));

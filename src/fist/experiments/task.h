@@ -44,6 +44,7 @@ struct EvaluationProtocol {
   std::string name;         // a key in result files and a --starts value
   std::string label;        // for tables: "random starts"
   std::string description;  // one sentence for the results page
+  bool drawn = true;        // its starts are drawn from the evaluation seed (false: the same every seed)
 };
 
 // One number of the paper: `value` (and its spread, when the paper gives one) of `metric` for
@@ -100,8 +101,10 @@ class Task {
   // The offline data of a variant and the demos. `*_settings` is JSON text holding every setting
   // that changes the generated file, the generator's version among them: the stage cache's key.
   virtual std::string data_settings(const std::string& variant, const Budget& budget, uint64_t seed) const = 0;
+  // `shared_dir` is a directory the task may keep resumable work in, shared by every variant of
+  // the budget (the Kitchen generates one data set for its four tasks there, shard by shard).
   virtual Dataset generate_data(const std::string& variant, const Budget& budget, uint64_t seed,
-                                Progress* progress) const = 0;
+                                Progress* progress, const std::string& shared_dir) const = 0;
   virtual std::string demo_settings(const std::string& variant, uint64_t seed) const = 0;
   virtual Dataset generate_demos(const std::string& variant, uint64_t seed) const = 0;
 
@@ -122,6 +125,12 @@ class Task {
   virtual std::string report_protocol() const { return protocols().front().name; }
 
   virtual std::vector<PaperNumber> paper_numbers() const = 0;
+
+  // Steps between FIST's skill re-selections as the authors evaluate the task (the Kitchen: 2).
+  virtual int skill_reselect_every() const { return 1; }
+  // Checks a user's demo file (`fist reproduce --demos FILE`) for this task: throws fist::Error
+  // naming `source` and what is wrong (the default checks the dataset's own consistency).
+  virtual void check_demos(const Dataset& demos, const std::string& source) const;
 
   // Methods only this task has (e.g. PointMaze's waypoint-oracle look-ahead), after the generic ones.
   virtual std::vector<Method> task_methods() const { return {}; }

@@ -2,6 +2,7 @@
 #include "fist/agents/export_networks.h"
 #include "fist/agents/from_anywhere_policy.h"
 #include "fist/experiments/methods/methods.h"
+#include "fist/experiments/task.h"
 #include "fist/training/distance_trainer.h"
 #include "fist/training/skill_trainer.h"
 
@@ -18,9 +19,10 @@ std::unique_ptr<FistPolicy> make_skill_policy(const std::string& skills_path, co
 
 namespace {
 
-FistPolicyOptions batch_options(int64_t max_batch) {
+FistPolicyOptions batch_options(const MethodContext& c, int64_t max_batch) {
   FistPolicyOptions o;
   o.max_batch = max_batch;
+  o.reselect_every = c.task().skill_reselect_every();
   return o;
 }
 
@@ -28,7 +30,7 @@ FistPolicyOptions batch_options(int64_t max_batch) {
 Method fist_variant(std::string name, std::string description,
                              std::function<void(FistPolicyOptions&)> adjust) {
   return {std::move(name), std::move(description), [adjust](MethodContext& c, int64_t max_batch) {
-            FistPolicyOptions o = batch_options(max_batch);
+            FistPolicyOptions o = batch_options(c, max_batch);
             adjust(o);
             const std::string distance =
                 o.distance == LookupDistance::Learned ? c.finetuned_distance().model_path : std::string();
@@ -57,7 +59,7 @@ Method fist_from_anywhere_method() {
             // The pretrained skills, not the fine-tuned ones: on the paper budget's 10,000-step
             // skills, fine-tuning on the 10 demos left some seeds' skills stalling at corners the
             // pretrained ones pass (Right, seed 1: 0.71 success against 0.93). z sampled, as FIST's.
-            FistPolicyOptions o = batch_options(max_batch);
+            FistPolicyOptions o = batch_options(c, max_batch);
             const std::string distance_path = c.finetuned_distance().model_path;
             auto fist = make_skill_policy(c.pretrained_skills().model_path, distance_path, c.demos(), o);
             const DenseNetwork encoder = export_distance_encoder(*load_distance_model(distance_path));
@@ -91,7 +93,7 @@ Method fist_no_finetune_method() {
   return {"fist-no-ft", "FIST-no-FT: the pretrained skills and distance, not fine-tuned on the demos",
           [](MethodContext& c, int64_t max_batch) {
             return std::unique_ptr<BatchPolicy>(make_skill_policy(
-                c.pretrained_skills().model_path, c.pretrained_distance().model_path, c.demos(), batch_options(max_batch)));
+                c.pretrained_skills().model_path, c.pretrained_distance().model_path, c.demos(), batch_options(c, max_batch)));
           }};
 }
 
@@ -112,7 +114,7 @@ Method fist_no_pretrain_method() {
             const TrainingResult d = c.stage("distance on the demos alone", [&] {
               return train_distance(c.demos(), nullptr, distance, c.stage_dir("distance_demos_only", to_json(distance)));
             });
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, c.demos(), batch_options(max_batch)));
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, c.demos(), batch_options(c, max_batch)));
           }};
 }
 
@@ -135,7 +137,7 @@ Method fist_one_shot_method() {
             const TrainingResult d = c.stage("distance fine-tuning on one demo", [&] {
               return train_distance(c.data(), &one, dtune, c.stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
             });
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, one, batch_options(max_batch)));
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, one, batch_options(c, max_batch)));
           }};
 }
 

@@ -86,6 +86,8 @@ class Kitchen final : public Environment {
   int action_size() const override { return kRobotDofs; }
   // A start is qpos (30) then qvel (29).
   int start_size() const override { return kQpos + kQvel; }
+  // Seeds the observation noise stream (the next reset_to draws from it).
+  void seed_episode(uint64_t seed) override { rng_.seed_with(seed); }
   // Puts qpos and qvel, zero solver warm start, and draws a noisy observation (continuing this
   // environment's random stream).
   void reset_to(const double* start) override;

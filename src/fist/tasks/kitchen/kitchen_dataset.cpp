@@ -32,6 +32,7 @@ std::string two_digits(size_t i) {
 nlohmann::json settings_of(const KitchenDatasetConfig& c) {
   return {{"generator_version", kKitchenDataGeneratorVersion},
           {"episodes_per_combination", c.episodes_per_combination},
+          {"combinations", c.combinations},
           {"seed", c.seed},
           {"max_steps", c.episode.max_steps},
           {"precision", c.episode.precision == Precision::Float32 ? "float32" : "float64"},
@@ -47,11 +48,18 @@ nlohmann::json settings_of(const KitchenDatasetConfig& c) {
 
 }  // namespace
 
+uint64_t kitchen_demo_seed(uint64_t seed, size_t task) { return derive_seed(seed ^ 0x64656d6f73ull, task); }  // "demos"
+
 KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const KitchenDatasetConfig& config) {
   if (config.episodes_per_combination < 1) throw Error("Kitchen data: episodes per combination must be >= 1");
   if (config.workers < 1) throw Error("Kitchen data: workers must be >= 1");
+  const int known = static_cast<int>(kitchen_combinations().size());
+  if (config.combinations < 0 || config.combinations > known)
+    throw Error("Kitchen data: combinations must lie in 0.." + std::to_string(known) + " (0: all), got " +
+                std::to_string(config.combinations));
   const auto start = std::chrono::steady_clock::now();
-  const auto& combinations = kitchen_combinations();
+  const std::vector<KitchenTask> combinations(
+      kitchen_combinations().begin(), kitchen_combinations().begin() + (config.combinations > 0 ? config.combinations : known));
   const fs::path shard_dir = fs::path(dir) / "shards";
   fs::create_directories(shard_dir);
 
@@ -169,15 +177,18 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
     const std::string key = "task" + std::to_string(t + 1);
     const Dataset pretrain = drop_kitchen_subtasks(all, {paper[t].excluded}, "kitchen_data.h5");
     write_d4rl((fs::path(dir) / "pretrain" / (key + ".h5")).string(), pretrain, w);
-    // Demos: their own seed stream (never the pretraining episodes' seeds).
-    const Dataset demos = generate_kitchen_episodes(paper[t].order, config.demos,
-                                                    derive_seed(config.seed ^ 0x64656d6f73ull, t), episode_config);
-    write_d4rl((fs::path(dir) / "demos" / (key + ".h5")).string(), demos, w);
+    size_t demo_episodes = 0;
+    if (config.demos > 0) {
+      const Dataset demos = generate_kitchen_episodes(paper[t].order, config.demos, kitchen_demo_seed(config.seed, t),
+                                                      episode_config);
+      write_d4rl((fs::path(dir) / "demos" / (key + ".h5")).string(), demos, w);
+      demo_episodes = split_episodes(demos).size();
+    }
     tasks.push_back({{"task", paper[t].name},
                      {"excluded", kitchen_subtask_name(paper[t].excluded)},
                      {"pretrain_episodes", split_episodes(pretrain).size()},
                      {"pretrain_rows", pretrain.size()},
-                     {"demos", split_episodes(demos).size()}});
+                     {"demos", demo_episodes}});
   }
   json["tasks"] = tasks;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -12,7 +12,8 @@ namespace fist {
 
 struct KitchenDatasetConfig {
   int episodes_per_combination = 25;
-  int demos = 10;  // per paper task, kept apart from the pretraining data
+  int combinations = 0;  // the first this many of the 24 combinations (0: all; fewer for tests)
+  int demos = 10;  // per paper task, kept apart from the pretraining data (0: none are made)
   uint64_t seed = 0;
   int workers = 1;
   bool gzip = false;
@@ -33,5 +34,9 @@ struct KitchenDatasetSummary {
 // expert's success in those contexts). Shards are reused when present and of this generator
 // version and settings (their settings are kept in shards/settings.json).
 KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const KitchenDatasetConfig& config);
+
+// The seed of paper task `task`'s demos (0-based) for a data seed: a stream of their own, never
+// the pretraining episodes' seeds.
+uint64_t kitchen_demo_seed(uint64_t seed, size_t task);
 
 }  // namespace fist

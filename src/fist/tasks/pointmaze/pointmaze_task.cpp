@@ -125,8 +125,8 @@ class PointMazeTask final : public Task {
   std::string data_settings(const std::string& variant, const Budget& budget, uint64_t seed) const override {
     return maze_data_settings(blocked(variant), pointmaze_data_config(budget, seed));
   }
-  Dataset generate_data(const std::string& variant, const Budget& budget, uint64_t seed,
-                        Progress* progress) const override {
+  Dataset generate_data(const std::string& variant, const Budget& budget, uint64_t seed, Progress* progress,
+                        const std::string& /*shared_dir*/) const override {
     return generate_maze_data(blocked(variant), pointmaze_data_config(budget, seed), progress);
   }
   std::string demo_settings(const std::string& variant, uint64_t seed) const override {

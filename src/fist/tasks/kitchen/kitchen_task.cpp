@@ -1,0 +1,286 @@
+#include "fist/tasks/kitchen/kitchen_task.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "fist/common/error.h"
+#include "fist/common/progress.h"
+#include "fist/data/hdf5_io.h"
+#include "fist/experiments/results.h"
+#include "fist/experiments/stage_cache.h"
+#include "fist/tasks/kitchen/kitchen.h"
+#include "fist/tasks/kitchen/kitchen_data.h"
+#include "fist/tasks/kitchen/kitchen_dataset.h"
+#include "fist/tasks/kitchen/kitchen_scorer.h"
+#include "fist/tasks/kitchen/kitchen_timeline.h"
+
+namespace fist {
+
+int kitchen_episodes_per_combination(const std::string& budget) {
+  if (budget == "paper") return 25;
+  if (budget == "quick") return 10;
+  if (budget == "smoke") return 1;
+  throw Error("unknown budget '" + budget + "' (expected quick, paper or smoke)");
+}
+
+namespace {
+
+constexpr int kEpisodeSteps = 280;  // the authors' evaluation cap
+
+// The variants are task1 .. task4, the paper's order (kitchen_paper_tasks()).
+size_t task_index(const std::string& variant) {
+  const auto& paper = kitchen_paper_tasks();
+  for (size_t t = 0; t < paper.size(); ++t)
+    if (variant == "task" + std::to_string(t + 1)) return t;
+  std::string known;
+  for (size_t t = 0; t < paper.size(); ++t) known += (t ? ", task" : "task") + std::to_string(t + 1);
+  throw Error("unknown Kitchen task '" + variant + "' (expected one of: " + known + ")");
+}
+
+class KitchenPipelineTask final : public Task {
+ public:
+  explicit KitchenPipelineTask(KitchenTaskConfig config) : config_(std::move(config)) {
+    if (config_.demos < 1) throw Error("Kitchen task: demos must be >= 1, got " + std::to_string(config_.demos));
+  }
+
+  std::string name() const override { return config_.name; }
+  std::string title() const override { return "Kitchen"; }
+  std::string paper_table() const override {
+    return "Table 5 (FIST, SPiRL, BC+FT), the pretraining and fine-tuning ablations and the look-up ablation";
+  }
+  std::string variant_kind() const override { return "task"; }
+  std::vector<std::string> variants() const override {
+    std::vector<std::string> v;
+    for (size_t t = 0; t < kitchen_paper_tasks().size(); ++t) v.push_back("task" + std::to_string(t + 1));
+    return v;
+  }
+  void check_variant(const std::string& variant) const override { task_index(variant); }
+
+  Budget budget(const std::string& name) const override {
+    Budget b;
+    b.name = name;
+    b.max_steps = kEpisodeSteps;
+    // One start (D4RL's reset), ten episodes of it per seed, as the authors evaluate.
+    b.eval_starts = 1;
+    b.eval_runs = 10;
+    b.transitions = static_cast<int64_t>(kitchen_episodes_per_combination(name)) * combinations(name) * 265;
+    if (name == "paper") {
+      b.skill_steps = 20000;
+      b.distance_steps = 10000;
+      b.distance_finetune_steps = 2000;
+    } else if (name == "quick") {
+      b.skill_steps = 3000;
+      b.distance_steps = 3000;
+      b.distance_finetune_steps = 500;
+    } else {  // smoke: the pipeline end to end in seconds; results mean nothing
+      b.skill_steps = 20;
+      b.distance_steps = 20;
+      b.distance_finetune_steps = 5;
+      b.finetune_epochs = 1;
+      b.eval_runs = 2;
+    }
+    return b;
+  }
+  std::vector<std::string> budget_names() const override { return {"quick", "paper", "smoke"}; }
+
+  SkillTrainingConfig skill_pretraining(const Budget& budget) const override {
+    SkillTrainingConfig c = SkillTrainingConfig::kitchen_preset();
+    c.model.with_state_prior = true;  // SPiRL's prior beside FIST's inverse model, as PointMaze's
+    c.steps = budget.skill_steps;
+    return c;
+  }
+  DistanceTrainingConfig distance_pretraining(const Budget& budget) const override {
+    DistanceTrainingConfig c;
+    c.model = DistanceModelConfig::for_state_dim(Kitchen::kObservationSize);
+    c.batch_size = 128;
+    c.steps = budget.distance_steps;
+    return c;
+  }
+
+  std::string data_settings(const std::string& variant, const Budget& budget, uint64_t seed) const override {
+    nlohmann::json s = nlohmann::json::parse(shared_data_settings(budget, seed));
+    s["excluded"] = kitchen_subtask_name(kitchen_paper_tasks()[task_index(variant)].excluded);
+    return s.dump();
+  }
+  // Every task's data comes from one data set per budget and seed, generated under `shared_dir`
+  // shard by shard (a killed run keeps its finished shards), then filtered for the task.
+  Dataset generate_data(const std::string& variant, const Budget& budget, uint64_t seed, Progress* progress,
+                        const std::string& shared_dir) const override {
+    const size_t t = task_index(variant);
+    const std::string settings = shared_data_settings(budget, seed);
+    const std::string dir = keyed_dir(shared_dir + "/kitchen_data", settings);
+    {
+      // The directory is named by the settings; summary.json is written last (atomically).
+      std::lock_guard<std::mutex> lock(data_mutex_);
+      if (!std::filesystem::exists(dir + "/summary.json")) generate_kitchen_dataset(dir, dataset_config(budget, seed));
+    }
+    Dataset data = read_dataset(dir + "/pretrain/task" + std::to_string(t + 1) + ".h5");
+    if (progress) progress->update(data.size());
+    return data;
+  }
+  std::string demo_settings(const std::string& variant, uint64_t seed) const override {
+    const size_t t = task_index(variant);
+    const KitchenEpisodeConfig e = episode_config();
+    return nlohmann::json{{"generator", "kitchen-demos"},
+                          {"version", kKitchenDataGeneratorVersion},
+                          {"task", kitchen_paper_tasks()[t].name},
+                          {"count", config_.demos},
+                          {"seed", kitchen_demo_seed(seed, t)},
+                          {"max_steps", e.max_steps},
+                          {"model", model_folder()}}
+        .dump();
+  }
+  // The same episodes as `fist kitchen data`'s demos/task<k>.h5 for the seed (when its demo count
+  // is the same).
+  Dataset generate_demos(const std::string& variant, uint64_t seed) const override {
+    const size_t t = task_index(variant);
+    return generate_kitchen_episodes(kitchen_paper_tasks()[t].order, config_.demos, kitchen_demo_seed(seed, t),
+                                     episode_config());
+  }
+  void check_demos(const Dataset& demos, const std::string& source) const override {
+    Task::check_demos(demos, source);
+    check_kitchen_layout(demos, source);
+  }
+
+  std::vector<EvaluationProtocol> protocols() const override {
+    return {{"reset", "D4RL's reset",
+             "Every episode starts from D4RL's fixed reset pose with its own observation noise, as the authors "
+             "evaluate.",
+             false}};
+  }
+  EvaluationScene scene(const std::string& variant, const std::map<std::string, std::string>& options) const override {
+    if (!options.empty()) throw Error("the Kitchen has no scene options (got '" + options.begin()->first + "')");
+    const size_t t = task_index(variant);
+    const KitchenTask order = kitchen_paper_tasks()[t].order;
+    auto model = this->model();
+    EvaluationScene s;
+    s.environment = [model] { return std::unique_ptr<Environment>(std::make_unique<Kitchen>(model)); };
+    s.scorer = [order] { return std::unique_ptr<EpisodeScorer>(std::make_unique<KitchenScorer>(order)); };
+    s.starts = [](const std::string& protocol, const Dataset&, int, uint64_t) {
+      if (protocol != "reset") throw Error("unknown Kitchen protocol '" + protocol + "' (expected reset)");
+      std::vector<double> start(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end());
+      start.resize(Kitchen::kQpos + Kitchen::kQvel, 0.0);
+      return std::vector<std::vector<double>>{start};
+    };
+    s.render = [](const Dataset& demos, const Rollouts& rollouts, const std::string& title, const std::string& path) {
+      // The sub-task timeline: the demos first, then every episode of the rollouts.
+      std::vector<KitchenEpisodeSummary> rows = summarize_kitchen_episodes(demos, "demos");
+      for (const auto& e : rollouts.episodes) {
+        Dataset one;
+        const int64_t S = rollouts.observation_size, n = static_cast<int64_t>(e.observations.size()) / S;
+        one.observations = Array2D(n, S);
+        std::copy(e.observations.begin(), e.observations.end(), one.observations.values.begin());
+        one.actions = Array2D(n, KitchenModel::kRobotDofs);
+        one.rewards.assign(static_cast<size_t>(n), 0.0);
+        one.terminals.assign(static_cast<size_t>(n), 0);
+        one.timeouts.assign(static_cast<size_t>(n), 0);
+        if (n > 0) one.timeouts.back() = 1;
+        for (auto summary : summarize_kitchen_episodes(one, "rollouts")) rows.push_back(std::move(summary));
+      }
+      KitchenTimelineOptions o;
+      char full[256];
+      std::snprintf(full, sizeof full, "%s: %zu demos, then %zu episodes (sub-tasks in order %.2f)", title.c_str(),
+                    rows.size() - rollouts.episodes.size(), rollouts.episodes.size(),
+                    rollouts.summary.metrics.empty() ? 0.0 : rollouts.summary.metrics.front().mean);
+      o.title = full;
+      render_kitchen_timeline_png(rows, o, path);
+    };
+    return s;
+  }
+  std::vector<MetricSpec> metrics() const override { return kitchen_metrics(4); }
+  std::string chart_metric() const override { return "subtasks"; }
+  int skill_reselect_every() const override { return 2; }
+
+  std::vector<PaperNumber> paper_numbers() const override {
+    const char* table5 = "Table 5";
+    const char* ablation = "pretraining and fine-tuning ablation";
+    const char* lookup = "look-up ablation";
+    const double fist[4][2] = {{3.6, 0.16}, {2.3, 0.5}, {3.5, 0.3}, {4.0, 0.0}};
+    const double spirl[4][2] = {{2.1, 0.48}, {2.3, 0.5}, {1.9, 0.09}, {3.3, 0.38}};
+    const double bc[4][2] = {{0.0, -1}, {2.2, 0.28}, {1.3, 0.47}, {1.0, 0.32}};
+    const double no_ft[4][2] = {{2.0, 0.0}, {0.0, 0.0}, {1.0, 0.0}, {2.0, 0.0}};
+    const double no_pretrain[4][2] = {{0.5, 0.16}, {0.7, 0.15}, {0.0, 0.0}, {0.8, 0.13}};
+    const double euclidean[4][2] = {{3.3, 0.15}, {2.8, 0.42}, {3.0, 0.32}, {1.3, 0.14}};
+    const double closest[4][2] = {{0.0, 0.0}, {2.8, 0.44}, {0.0, 0.0}, {2.4, 0.51}};
+    const double h_steps[4][2] = {{0.2, 0.13}, {0.0, 0.0}, {0.0, 0.0}, {1.5, 0.41}};
+    std::vector<PaperNumber> n;
+    const auto names = variants();
+    for (size_t t = 0; t < names.size(); ++t) {
+      n.push_back({names[t], "fist", "subtasks", fist[t][0], fist[t][1], table5});
+      n.push_back({names[t], "spirl", "subtasks", spirl[t][0], spirl[t][1], table5});
+      n.push_back({names[t], "bc", "subtasks", bc[t][0], bc[t][1], table5});
+      n.push_back({names[t], "fist-no-ft", "subtasks", no_ft[t][0], no_ft[t][1], ablation});
+      n.push_back({names[t], "fist-no-pretrain", "subtasks", no_pretrain[t][0], no_pretrain[t][1], ablation});
+      n.push_back({names[t], "fist-euclidean", "subtasks", euclidean[t][0], euclidean[t][1], lookup});
+      n.push_back({names[t], "spirl-closest", "subtasks", closest[t][0], closest[t][1], lookup});
+      n.push_back({names[t], "spirl-h-steps", "subtasks", h_steps[t][0], h_steps[t][1], lookup});
+    }
+    n.push_back({names[0], "goal-bc", "subtasks", 0.0, -1, "appendix (Goal-BC)"});
+    return n;
+  }
+
+ private:
+  std::string model_folder() const {
+    return config_.model_folder.empty() ? KitchenModel::default_folder() : config_.model_folder;
+  }
+  // Loaded on first use (about a second), so that listing the tasks needs no model.
+  std::shared_ptr<const KitchenModel> model() const {
+    std::lock_guard<std::mutex> lock(model_mutex_);
+    if (!model_) model_ = std::make_shared<const KitchenModel>(model_folder());
+    return model_;
+  }
+  int combinations(const std::string& budget) const {
+    return budget == "smoke" ? config_.smoke_combinations : static_cast<int>(kitchen_combinations().size());
+  }
+  KitchenEpisodeConfig episode_config() const {
+    KitchenEpisodeConfig e;
+    e.model = model();
+    return e;
+  }
+  KitchenDatasetConfig dataset_config(const Budget& budget, uint64_t seed) const {
+    KitchenDatasetConfig c;
+    c.episodes_per_combination = kitchen_episodes_per_combination(budget.name);
+    c.combinations = budget.name == "smoke" ? config_.smoke_combinations : 0;
+    c.demos = 0;  // the demos are their own stage
+    c.seed = seed;
+    c.workers = config_.data_workers > 0 ? config_.data_workers
+                                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    c.episode = episode_config();
+    return c;
+  }
+  std::string shared_data_settings(const Budget& budget, uint64_t seed) const {
+    const KitchenDatasetConfig c = dataset_config_without_model(budget, seed);
+    return nlohmann::json{{"generator", "kitchen-data"},
+                          {"version", kKitchenDataGeneratorVersion},
+                          {"episodes_per_combination", c.episodes_per_combination},
+                          {"combinations", c.combinations},
+                          {"seed", c.seed},
+                          {"max_steps", c.episode.max_steps},
+                          {"model", model_folder()}}
+        .dump();
+  }
+  KitchenDatasetConfig dataset_config_without_model(const Budget& budget, uint64_t seed) const {
+    KitchenDatasetConfig c;
+    c.episodes_per_combination = kitchen_episodes_per_combination(budget.name);
+    c.combinations = budget.name == "smoke" ? config_.smoke_combinations : 0;
+    c.seed = seed;
+    return c;
+  }
+
+  KitchenTaskConfig config_;
+  mutable std::mutex model_mutex_, data_mutex_;
+  mutable std::shared_ptr<const KitchenModel> model_;
+};
+
+}  // namespace
+
+std::unique_ptr<Task> make_kitchen_task(KitchenTaskConfig config) {
+  return std::make_unique<KitchenPipelineTask>(std::move(config));
+}
+
+}  // namespace fist

@@ -1,0 +1,119 @@
+// The Kitchen task on the generic pipeline: a tiny end-to-end run, the in-order reward of scripted
+// episodes, the pretraining data without the excluded sub-task, and a user's demo file.
+#include "fist/tasks/kitchen/kitchen_task.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "fist/common/error.h"
+#include "fist/data/hdf5_io.h"
+#include "fist/experiments/reproduction.h"
+#include "fist/tasks/kitchen/kitchen_data.h"
+#include "fist/tasks/kitchen/kitchen_scorer.h"
+#include "fist/tasks/kitchen/kitchen_test_support.h"
+
+namespace fist {
+namespace {
+
+KitchenTaskConfig tiny_config() {
+  KitchenTaskConfig c;
+  c.model_folder = kitchen_folder();
+  c.demos = 2;
+  c.data_workers = 2;
+  return c;
+}
+
+ReproductionOptions smoke_options(const Task& task, const std::string& dir_name) {
+  ReproductionOptions o;
+  o.variant = "task1";
+  o.budget = task.budget("smoke");
+  o.work_dir = testing::TempDir() + "/" + dir_name;
+  o.progress = false;
+  std::filesystem::remove_all(o.work_dir);
+  return o;
+}
+
+}  // namespace
+
+// Every stage of the pipeline on the smoke budget, from the expert's data to FIST's evaluation
+// from D4RL's reset: the files are written, the pretraining data never completes the excluded
+// sub-task (the top burner), and the sub-task count lies in 0..4.
+TEST(KitchenTask, RunsTaskOneEndToEnd) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  const auto task = make_kitchen_task(tiny_config());
+  const ReproductionOptions o = smoke_options(*task, "kitchen_smoke");
+  const VariantResult r = reproduce_variant(*task, o);
+  for (const char* f : {"data.h5", "demos.h5", "result.json", "fist/seed0/eval.json", "fist/seed0/rollouts.png"})
+    EXPECT_TRUE(std::filesystem::exists(r.directory + "/" + f)) << f;
+  const MethodResult* fist = r.find("fist");
+  ASSERT_NE(fist, nullptr);
+  EXPECT_EQ(fist->per_seed.front().at(0).episodes, 2);  // one start (the reset), 2 runs
+  const double subtasks = fist->per_seed.front().at(0).metrics.at(0).mean;
+  EXPECT_GE(subtasks, 0.0);
+  EXPECT_LE(subtasks, 4.0);
+
+  const Dataset data = read_dataset(r.directory + "/data.h5");
+  const auto summaries = summarize_kitchen_episodes(data, "data.h5");
+  ASSERT_FALSE(summaries.empty());
+  for (const auto& s : summaries)
+    for (KitchenSubtask done : s.completed) EXPECT_NE(done, KitchenSubtask::TopBurner) << "episode at row " << s.begin;
+  const Dataset demos = read_dataset(r.directory + "/demos.h5");
+  EXPECT_EQ(split_episodes(demos).size(), 2u);
+  std::filesystem::remove_all(o.work_dir);
+}
+
+// The episode scorer's reward of a scripted episode is the number of sub-tasks it completed in
+// the task's order, here all four of paper task 1.
+TEST(KitchenTask, ScorerCountsTheSubtasksAScriptedEpisodeCompletesInOrder) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  KitchenEpisodeConfig e;
+  e.model = model;
+  const KitchenTask order = kitchen_paper_task("1").order;
+  const Dataset episodes = generate_kitchen_episodes(order, 2, 11, e);
+  const auto summaries = summarize_kitchen_episodes(episodes, "expert");
+  ASSERT_EQ(summaries.size(), 2u);
+  Kitchen env(model);
+  for (const auto& s : summaries) {
+    KitchenScorer scorer(order);
+    scorer.begin(env, episodes.observations.row(s.begin));
+    for (int64_t t = 1; t < s.length; ++t) scorer.after_step(env, episodes.observations.row(s.begin + t), static_cast<int>(t));
+    double metric = -1;
+    scorer.finish(static_cast<int>(s.length), 280, &metric);
+    size_t in_order = 0;
+    while (in_order < s.completed.size() && in_order < order.size() && s.completed[in_order] == order[in_order]) ++in_order;
+    EXPECT_EQ(metric, static_cast<double>(in_order));
+    EXPECT_EQ(metric, 4.0);
+  }
+}
+
+// A user's demo file replaces the generated demos (its results go apart, under demos-<hash>); a
+// file that is not in the kitchen's layout fails, naming the file.
+TEST(KitchenTask, UserDemoFileReplacesTheGeneratedDemos) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  const auto task = make_kitchen_task(tiny_config());
+  ReproductionOptions o = smoke_options(*task, "kitchen_user_demos");
+  std::filesystem::create_directories(o.work_dir);
+  KitchenEpisodeConfig e;
+  e.model = model;
+  const Dataset mine = generate_kitchen_episodes(kitchen_paper_task("1").order, 1, 99, e);
+  o.demos_file = o.work_dir + "/my_demos.h5";
+  write_d4rl(o.demos_file, mine);
+  const VariantResult r = reproduce_variant(*task, o);
+  EXPECT_NE(r.directory.find("/demos-"), std::string::npos) << r.directory;
+  EXPECT_TRUE(read_dataset(r.directory + "/demos.h5") == read_dataset(o.demos_file));
+
+  Dataset wrong = mine;
+  wrong.actions = Array2D(wrong.size(), 4);
+  o.demos_file = o.work_dir + "/wrong.h5";
+  write_d4rl(o.demos_file, wrong);
+  try {
+    reproduce_variant(*task, o);
+    ADD_FAILURE() << "a demo file with 4 action columns was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("wrong.h5"), std::string::npos) << error.what();
+  }
+  std::filesystem::remove_all(o.work_dir);
+}
+
+}  // namespace fist
