@@ -81,6 +81,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
   rc.runs = static_cast<int>(args.integer("runs"));
   rc.max_steps = static_cast<int>(args.integer("max-steps"));
   rc.seed = args.seed("seed");
+  rc.env_threads = scene.env_threads;
   const int64_t batch = static_cast<int64_t>(starts.size()) * rc.runs;
   std::unique_ptr<BatchPolicy> policy;
   std::string who = "FIST";

@@ -5,6 +5,9 @@
 #include <cmath>
 #include <memory>
 #include <sstream>
+#include <exception>
+#include <mutex>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -101,26 +104,57 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
   };
   for (int64_t b = 0; b < slots; ++b) start_episode(b);
 
-  while (finished < total) {
-    int64_t active = 0;  // slots 0..active-1 are stepped
-    for (int64_t b = 0; b < slots; ++b)
-      if (episode_of[static_cast<size_t>(b)] >= 0) active = b + 1;
-    policy.act_batch(active, obs.data(), actions.data());
-    for (int64_t b = 0; b < active; ++b) {
+  // Steps slots [b0, b1): each slot's environment, scorer and episode record are its own, so
+  // ranges run on threads of their own without sharing anything.
+  std::vector<char> ended(static_cast<size_t>(slots), 0);
+  std::mutex failure_mutex;
+  std::exception_ptr failure;
+  const auto step_slots = [&](int64_t b0, int64_t b1) noexcept {
+    try {
+    for (int64_t b = b0; b < b1; ++b) {
       const size_t sb = static_cast<size_t>(b);
       const int e = episode_of[sb];
       if (e < 0) continue;
       Environment& env = *envs[sb];
       env.step(&actions[sb * static_cast<size_t>(A)]);
-      ++result.env_steps;
       int& t = steps[sb];
       ++t;
       double* o = &obs[sb * static_cast<size_t>(S)];
       env.observation(o);
-      EpisodeRecord& out = result.episodes[static_cast<size_t>(e)];
-      record(out, o);
+      record(result.episodes[static_cast<size_t>(e)], o);
       const bool done = scorers[sb]->after_step(env, o, t);
-      if (done || t >= config.max_steps) {
+      ended[sb] = done || t >= config.max_steps;
+    }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+    }
+  };
+  const int64_t env_threads = std::max<int64_t>(1, config.env_threads);
+  std::vector<std::thread> helpers;
+  while (finished < total) {
+    int64_t active = 0;  // slots 0..active-1 are stepped
+    for (int64_t b = 0; b < slots; ++b)
+      if (episode_of[static_cast<size_t>(b)] >= 0) active = b + 1;
+    policy.act_batch(active, obs.data(), actions.data());
+    const int64_t parts = std::min(env_threads, active);
+    if (parts <= 1) {
+      step_slots(0, active);
+    } else {
+      helpers.clear();
+      for (int64_t k = 1; k < parts; ++k) helpers.emplace_back(step_slots, active * k / parts, active * (k + 1) / parts);
+      step_slots(0, active / parts);
+      for (auto& h : helpers) h.join();
+    }
+    if (failure) std::rethrow_exception(failure);
+    for (int64_t b = 0; b < active; ++b) {
+      const size_t sb = static_cast<size_t>(b);
+      const int e = episode_of[sb];
+      if (e < 0) continue;
+      ++result.env_steps;
+      const int t = steps[sb];
+      EpisodeRecord& out = result.episodes[static_cast<size_t>(e)];
+      if (ended[sb]) {
         out.steps = t;
         out.metrics.assign(M, 0.0);
         scorers[sb]->finish(t, config.max_steps, out.metrics.data());

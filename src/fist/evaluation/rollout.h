@@ -19,6 +19,10 @@ struct RolloutConfig {
   int max_steps = 2000;       // episode cap
   uint64_t seed = 0;          // the policy's per-episode seeds derive from it
   bool record_observations = true;
+  // Threads that step the environments of the batch's episodes between two policy steps (the
+  // policy acts for the whole batch on the calling thread). More than 1 pays where a step is
+  // costly (the Kitchen's is about 10 ms); results do not depend on it.
+  int env_threads = 1;
 };
 
 struct EpisodeRecord {

@@ -103,6 +103,26 @@ TEST(Rollout, SameSeedSameEpisodesWhateverTheBatchSize) {
   }
 }
 
+// Stepping the batch's environments on several threads changes nothing in the episodes.
+TEST(Rollout, SameEpisodesWhateverTheEnvironmentThreads) {
+  const EvaluationScene scene = left_scene();
+  const auto starts = scene.starts("random", Dataset(), 5, 9);
+  RolloutConfig c;
+  c.runs = 2;
+  c.seed = 9;
+  OraclePolicy a_policy(MazeLayout::builtin("large"), {3.0, 10.0}, 10), b_policy(MazeLayout::builtin("large"), {3.0, 10.0}, 10);
+  const auto a = run_rollouts(scene.environment, scene.scorer, kLengthAndSuccess, a_policy, starts, c);
+  c.env_threads = 3;
+  const auto b = run_rollouts(scene.environment, scene.scorer, kLengthAndSuccess, b_policy, starts, c);
+  ASSERT_EQ(a.episodes.size(), 10u);
+  EXPECT_EQ(a.env_steps, b.env_steps);
+  for (size_t k = 0; k < a.episodes.size(); ++k) {
+    EXPECT_EQ(a.episodes[k].steps, b.episodes[k].steps) << k;
+    EXPECT_EQ(a.episodes[k].metrics, b.episodes[k].metrics) << k;
+    EXPECT_EQ(a.episodes[k].observations, b.episodes[k].observations) << k;
+  }
+}
+
 TEST(Rollout, RefusesStartsOfTheWrongSize) {
   const EvaluationScene scene = left_scene();
   OraclePolicy oracle(MazeLayout::builtin("large"), {3.0, 10.0}, 2);

@@ -268,6 +268,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     rc.runs = o.budget.eval_runs;
     rc.max_steps = o.budget.max_steps;
     rc.seed = seed;
+    rc.env_threads = scene.env_threads;
     Rollouts r = run_rollouts(scene.environment, scene.scorer, metrics, policy, starts_for(seed)[p], rc, progress);
     if (success < metrics.size()) r.summary.solved_starts = solved_starts(r, metrics.size(), success);
     return r;

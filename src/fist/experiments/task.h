@@ -69,6 +69,9 @@ struct EvaluationScene {
   std::function<std::unique_ptr<BatchPolicy>(int64_t max_batch)> reference;  // (PointMaze: the waypoint oracle)
   std::function<void(const Dataset& demos, const Rollouts& rollouts, const std::string& title, const std::string& path)>
       render;
+  // Threads that step the batch's environments (RolloutConfig::env_threads): more than 1 where a
+  // step is costly enough to pay for the threads (the Kitchen).
+  int env_threads = 1;
 };
 
 struct SceneOption {

@@ -161,6 +161,8 @@ class KitchenPipelineTask final : public Task {
     EvaluationScene s;
     s.environment = [model] { return std::unique_ptr<Environment>(std::make_unique<Kitchen>(model)); };
     s.scorer = [order] { return std::unique_ptr<EpisodeScorer>(std::make_unique<KitchenScorer>(order)); };
+    // A step is about 10 ms of physics: the batch's episodes step on every core.
+    s.env_threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
     s.starts = [](const std::string& protocol, const Dataset&, int, uint64_t) {
       if (protocol != "reset") throw Error("unknown Kitchen protocol '" + protocol + "' (expected reset)");
       std::vector<double> start(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end());

@@ -4,10 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "fist/common/error.h"
 #include "fist/data/hdf5_io.h"
+#include "fist/evaluation/rollout.h"
 #include "fist/experiments/reproduction.h"
 #include "fist/tasks/kitchen/kitchen_data.h"
 #include "fist/tasks/kitchen/kitchen_scorer.h"
@@ -34,7 +36,44 @@ ReproductionOptions smoke_options(const Task& task, const std::string& dir_name)
   return o;
 }
 
+// Holds the arm still: action 0 everywhere.
+class StillPolicy final : public BatchPolicy {
+ public:
+  explicit StillPolicy(int64_t max_batch) : max_batch_(max_batch) {}
+  int64_t max_batch() const override { return max_batch_; }
+  void reset(int64_t, uint64_t) override {}
+  void act_batch(int64_t n, const double*, double* actions) override {
+    std::fill(actions, actions + n * KitchenModel::kRobotDofs, 0.0);
+  }
+
+ private:
+  int64_t max_batch_;
+};
+
 }  // namespace
+
+// Each evaluation episode draws its own observation noise: the runs of the one start differ, and
+// an episode is the same whether it ran alone, in a batch, or on several stepping threads.
+TEST(KitchenTask, EpisodesDrawTheirOwnNoiseWhateverTheBatchAndThreads) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  const auto task = make_kitchen_task(tiny_config());
+  const EvaluationScene scene = task->scene("task1");
+  const auto starts = scene.starts("reset", Dataset(), 1, 0);
+  ASSERT_EQ(starts.size(), 1u);
+  RolloutConfig c;
+  c.runs = 3;
+  c.max_steps = 5;
+  c.seed = 21;
+  StillPolicy one(1), three(3);
+  const auto metrics = task->metrics();
+  const Rollouts alone = run_rollouts(scene.environment, scene.scorer, metrics, one, starts, c);
+  c.env_threads = 2;
+  const Rollouts batched = run_rollouts(scene.environment, scene.scorer, metrics, three, starts, c);
+  ASSERT_EQ(alone.episodes.size(), 3u);
+  EXPECT_NE(alone.episodes[0].observations, alone.episodes[1].observations);
+  for (size_t k = 0; k < alone.episodes.size(); ++k)
+    EXPECT_EQ(alone.episodes[k].observations, batched.episodes[k].observations) << k;
+}
 
 // Every stage of the pipeline on the smoke budget, from the expert's data to FIST's evaluation
 // from D4RL's reset: the files are written, the pretraining data never completes the excluded
