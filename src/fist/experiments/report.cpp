@@ -98,7 +98,8 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
       md += " " + format(r.wall_seconds, 0) + " s |\n";
     }
   }
-  md += "\nBudget `" + budget.name + "`: " + std::to_string(budget.transitions) + " offline transitions, " +
+  md += "\nBudget `" + budget.name + "`: " +
+        (budget.data.empty() ? std::to_string(budget.transitions) + " offline transitions" : budget.data) + ", " +
         std::to_string(budget.skill_steps) + " skill pretraining steps, " + std::to_string(budget.distance_steps) +
         " distance steps, fine-tuning " + std::to_string(static_cast<int>(budget.finetune_epochs)) +
         " epochs over the demos' windows (batch 128); every start runs " + std::to_string(budget.eval_runs) +

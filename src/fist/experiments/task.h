@@ -30,6 +30,7 @@ class Progress;
 struct Budget {
   std::string name;
   int64_t transitions = 0;            // offline data
+  std::string data;                   // the offline data in words, where a count of transitions says less ("" for that count)
   int64_t skill_steps = 0;            // skill pretraining steps
   int64_t distance_steps = 0;         // distance pretraining steps
   double finetune_epochs = 50;        // skill fine-tuning over the demos' windows

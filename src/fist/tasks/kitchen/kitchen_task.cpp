@@ -68,7 +68,11 @@ class KitchenPipelineTask final : public Task {
     // One start (D4RL's reset), ten episodes of it per seed, as the authors evaluate.
     b.eval_starts = 1;
     b.eval_runs = 10;
-    b.transitions = static_cast<int64_t>(kitchen_episodes_per_combination(name)) * combinations(name) * 265;
+    const int episodes = kitchen_episodes_per_combination(name);
+    // (About 265 rows an episode: the data stage's progress line counts them.)
+    b.transitions = static_cast<int64_t>(episodes) * combinations(name) * 265;
+    b.data = "offline data of " + std::to_string(episodes) + " expert episode" + (episodes == 1 ? "" : "s") + " of each of " +
+             std::to_string(combinations(name)) + " sub-task combinations, less those that touch the task's excluded one";
     if (name == "paper") {
       b.skill_steps = 20000;
       b.distance_steps = 10000;
@@ -255,23 +259,16 @@ class KitchenPipelineTask final : public Task {
     c.episode = episode_config();
     return c;
   }
+  // What changes the shared data set (the expert's settings are its defaults, under the version).
   std::string shared_data_settings(const Budget& budget, uint64_t seed) const {
-    const KitchenDatasetConfig c = dataset_config_without_model(budget, seed);
     return nlohmann::json{{"generator", "kitchen-data"},
                           {"version", kKitchenDataGeneratorVersion},
-                          {"episodes_per_combination", c.episodes_per_combination},
-                          {"combinations", c.combinations},
-                          {"seed", c.seed},
-                          {"max_steps", c.episode.max_steps},
+                          {"episodes_per_combination", kitchen_episodes_per_combination(budget.name)},
+                          {"combinations", budget.name == "smoke" ? config_.smoke_combinations : 0},
+                          {"seed", seed},
+                          {"max_steps", KitchenEpisodeConfig().max_steps},
                           {"model", model_folder()}}
         .dump();
-  }
-  KitchenDatasetConfig dataset_config_without_model(const Budget& budget, uint64_t seed) const {
-    KitchenDatasetConfig c;
-    c.episodes_per_combination = kitchen_episodes_per_combination(budget.name);
-    c.combinations = budget.name == "smoke" ? config_.smoke_combinations : 0;
-    c.seed = seed;
-    return c;
   }
 
   KitchenTaskConfig config_;
