@@ -42,6 +42,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
                   "), or a protocol: " + protocols)
       .option("runs", std::to_string(paper.eval_runs), "runs of every start")
       .option("max-steps", std::to_string(paper.max_steps), "episode cap")
+      .option("env-threads", "", "threads that step the episodes' environments (default: the task's choice)")
       .option("seed", "0", "seed of the start states and of the policy's sampling")
       .option("horizon", "10", "look-ahead H along the demo")
       .option("reselect", "1", "env steps between skill re-selections (k)")
@@ -81,7 +82,8 @@ int evaluate_task(const Task& task, const Argv& argv) {
   rc.runs = static_cast<int>(args.integer("runs"));
   rc.max_steps = static_cast<int>(args.integer("max-steps"));
   rc.seed = args.seed("seed");
-  rc.env_threads = scene.env_threads;
+  rc.env_threads = args.str("env-threads").empty() ? scene.env_threads : static_cast<int>(args.integer("env-threads"));
+  if (rc.env_threads < 1) throw Error("--env-threads must be at least 1, got " + args.str("env-threads"));
   const int64_t batch = static_cast<int64_t>(starts.size()) * rc.runs;
   std::unique_ptr<BatchPolicy> policy;
   std::string who = "FIST";
