@@ -192,7 +192,8 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   fs::create_directories(dir);
   // A user's demo file: its runs and results go to <variant>/demos-<hash of the file>, beside the
   // shared data and pretraining; fine-tuning is keyed by the demos as always.
-  const std::string user_demos_tag = o.demos_file.empty() ? "" : "demos-" + file_fingerprint(o.demos_file).substr(0, 8);
+  const std::string user_demos_hash = o.demos_file.empty() ? "" : file_fingerprint(o.demos_file);
+  const std::string user_demos_tag = o.demos_file.empty() ? "" : "demos-" + user_demos_hash.substr(0, 8);
   const std::string out_dir = results_dir(user_demos_tag.empty() ? dir : dir + "/" + user_demos_tag, o.finetune);
   fs::create_directories(out_dir);
   VariantResult result;
@@ -224,7 +225,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   if (!o.demos_file.empty()) {
     user_demos = read_dataset(o.demos_file);
     task.check_demos(user_demos, o.demos_file);
-    demos_key = nlohmann::json{{"file", o.demos_file}, {"content", file_fingerprint(o.demos_file)}}.dump();
+    demos_key = nlohmann::json{{"file", o.demos_file}, {"content", user_demos_hash}}.dump();
   }
   stage("offline data", [&] {
     return cached_file_stage(dir + "/data.stage.json", data_path, data_key, [&] {
