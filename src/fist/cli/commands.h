@@ -11,6 +11,7 @@ using Argv = std::vector<std::string>;
 
 int maze_command(const Argv& argv);
 int kitchen_command(const Argv& argv);
+int antmaze_command(const Argv& argv);
 int dataset_command(const Argv& argv);
 int train_command(const Argv& argv);
 int finetune_command(const Argv& argv);

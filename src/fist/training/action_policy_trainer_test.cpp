@@ -11,7 +11,7 @@
 #include "fist/agents/export_networks.h"
 #include "fist/common/test_support.h"
 #include "fist/tasks/pointmaze/maze_data.h"
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 
 namespace fist {
 namespace {

@@ -5,7 +5,7 @@
 #include <functional>
 
 #include "fist/data/dataset.h"
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 #include "fist/tasks/pointmaze/waypoint_controller.h"
 
 namespace fist {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "fist/data/dataset.h"
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 
 namespace fist {
 

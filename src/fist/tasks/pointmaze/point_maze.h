@@ -8,7 +8,7 @@
 
 #include "fist/common/rng.h"
 #include "fist/envs/environment.h"
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 
 struct mjModel_;
 struct mjData_;

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "fist/experiments/task.h"
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 #include "fist/tasks/pointmaze/maze_data.h"
 
 namespace fist {

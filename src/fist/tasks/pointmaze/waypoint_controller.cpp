@@ -2,43 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 
 #include "fist/common/error.h"
 #include "fist/tasks/pointmaze/point_maze.h"
 
 namespace fist {
-namespace {
-// Move order when routes tie, as D4RL's grid actions: up, down, left, right in (row, col).
-constexpr int kMoves[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};
-}  // namespace
 
 WaypointController::WaypointController(const MazeLayout& layout, const WaypointControllerConfig& config)
-    : layout_(layout), config_(config), cols_(layout.cols()), cells_(layout.rows() * layout.cols()) {
-  // All-pairs grid distances by one breadth-first search per target: mazes are small.
-  distance_.assign(static_cast<size_t>(cells_) * cells_, -1);
-  std::deque<MazeCell> queue;
-  for (const auto& t : layout_.free_cells()) {
-    int* dist = distance_.data() + static_cast<size_t>(index(t)) * cells_;
-    dist[index(t)] = 0;
-    queue.assign(1, t);
-    while (!queue.empty()) {
-      const MazeCell c = queue.front();
-      queue.pop_front();
-      for (const auto& m : kMoves) {
-        const MazeCell n{c.row + m[0], c.col + m[1]};
-        if (layout_.is_free(n) && dist[index(n)] < 0) {
-          dist[index(n)] = dist[index(c)] + 1;
-          queue.push_back(n);
-        }
-      }
-    }
-  }
-}
+    : layout_(layout), config_(config), routes_(layout) {}
 
 int WaypointController::grid_distance(const MazeCell& from, const MazeCell& to) const {
-  if (!layout_.is_free(from) || !layout_.is_free(to)) return -1;
-  return distance_[static_cast<size_t>(index(to)) * cells_ + index(from)];
+  return routes_.distance(from, to);
 }
 
 void WaypointController::replan(const Vec2& position, const Vec2& target, Rng& rng) {
@@ -53,18 +27,9 @@ void WaypointController::replan(const Vec2& position, const Vec2& target, Rng& r
     waypoints_.push_back(position);
     return;
   }
-  const int* dist = distance_.data() + static_cast<size_t>(index(goal)) * cells_;
-  if (layout_.is_free(at) && dist[index(at)] >= 0) {
+  if (routes_.distance(at, goal) >= 0) {
     for (int k = 0; k < config_.max_plan_cells && at != goal; ++k) {
-      MazeCell next = at;
-      for (const auto& m : kMoves) {
-        const MazeCell n{at.row + m[0], at.col + m[1]};
-        if (layout_.is_free(n) && dist[index(n)] == dist[index(at)] - 1) {
-          next = n;
-          break;
-        }
-      }
-      at = next;
+      at = routes_.next(at, goal);
       if (at == goal) break;
       waypoints_.push_back({at.row - rng.uniform() * config_.waypoint_noise,
                             at.col - rng.uniform() * config_.waypoint_noise});

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "fist/common/rng.h"
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 
 namespace fist {
 
@@ -42,12 +42,9 @@ class WaypointController {
   const WaypointControllerConfig& config() const { return config_; }
 
  private:
-  int index(const MazeCell& c) const { return c.row * cols_ + c.col; }
   MazeLayout layout_;
   WaypointControllerConfig config_;
-  int cols_ = 0, cells_ = 0;
-  // distance_[t * cells_ + c]: grid moves from cell c to target cell t (-1: unreachable or wall).
-  std::vector<int> distance_;
+  MazeRoutes routes_;
   std::vector<Vec2> waypoints_;
   size_t waypoint_index_ = 0;
   Vec2 target_{0.0, 0.0};

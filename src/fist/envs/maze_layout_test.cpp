@@ -1,4 +1,4 @@
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,8 @@
 #pragma once
 // Maze layouts in D4RL's text form: rows separated by a backslash or a newline, '#' a wall, 'O' a
-// free cell, 'G' the maze's goal cell (free). Row i is the x index and column j the y index of
-// the PointMaze coordinates (docs/design.md, PointMaze), so D4RL datasets and policies line up with ours.
+// free cell, 'G' the maze's goal cell (free). Shared by the maze tasks: in PointMaze row i is the x
+// index and column j the y index (docs/design.md, PointMaze); AntMaze scales the grid by 4 with x
+// along the columns (docs/design.md, AntMaze). Both line up with D4RL's datasets.
 #include <string>
 #include <vector>
 
@@ -34,7 +35,7 @@ class MazeLayout {
   bool is_free(const MazeCell& c) const { return is_free(c.row, c.col); }
   const std::vector<MazeCell>& free_cells() const { return free_cells_; }
   std::vector<MazeCell> wall_cells() const;
-  // The cell a continuous position (qpos) lies in, as D4RL's controller rounds it.
+  // The cell a PointMaze position (qpos) lies in, as D4RL's controller rounds it.
   static MazeCell cell_of(double x, double y);
   // The text form, rows separated by newlines.
   std::string to_string() const;
@@ -44,6 +45,24 @@ class MazeLayout {
   int rows_ = 0, cols_ = 0;
   std::vector<char> cells_;  // row-major, '#', 'O' or 'G'
   std::vector<MazeCell> free_cells_;
+};
+
+// Shortest routes over a layout's free cells (4-connected), all pairs, by one breadth-first search
+// per target: mazes are small.
+class MazeRoutes {
+ public:
+  explicit MazeRoutes(const MazeLayout& layout);
+  // Grid moves on a shortest route between two cells (-1 if either is a wall or unreachable).
+  int distance(const MazeCell& from, const MazeCell& to) const;
+  // The first cell after `from` on a shortest route to `to` (ties broken in D4RL's move order:
+  // column -1, column +1, row -1, row +1); `from` itself when it is `to` or `to` is unreachable.
+  MazeCell next(const MazeCell& from, const MazeCell& to) const;
+
+ private:
+  int index(const MazeCell& c) const { return c.row * cols_ + c.col; }
+  MazeLayout layout_;
+  int cols_ = 0, cells_ = 0;
+  std::vector<int> distance_;  // distance_[to * cells_ + from]
 };
 
 // A few-shot task of the paper: skill data is collected in `blocked_layout`; demonstrations go

@@ -1,6 +1,7 @@
-#include "fist/tasks/pointmaze/maze_layout.h"
+#include "fist/envs/maze_layout.h"
 
 #include <cmath>
+#include <deque>
 #include <map>
 
 #include "fist/common/atomic_file.h"
@@ -163,5 +164,46 @@ const MazeRegion& maze_region(const std::string& name) {
 }
 
 std::vector<std::string> maze_region_names() { return {"left", "right", "bottom"}; }
+
+namespace {
+constexpr int kRouteMoves[4][2] = {{0, -1}, {0, 1}, {-1, 0}, {1, 0}};
+}  // namespace
+
+MazeRoutes::MazeRoutes(const MazeLayout& layout)
+    : layout_(layout), cols_(layout.cols()), cells_(layout.rows() * layout.cols()) {
+  distance_.assign(static_cast<size_t>(cells_) * cells_, -1);
+  std::deque<MazeCell> queue;
+  for (const auto& t : layout_.free_cells()) {
+    int* dist = distance_.data() + static_cast<size_t>(index(t)) * cells_;
+    dist[index(t)] = 0;
+    queue.assign(1, t);
+    while (!queue.empty()) {
+      const MazeCell c = queue.front();
+      queue.pop_front();
+      for (const auto& m : kRouteMoves) {
+        const MazeCell n{c.row + m[0], c.col + m[1]};
+        if (layout_.is_free(n) && dist[index(n)] < 0) {
+          dist[index(n)] = dist[index(c)] + 1;
+          queue.push_back(n);
+        }
+      }
+    }
+  }
+}
+
+int MazeRoutes::distance(const MazeCell& from, const MazeCell& to) const {
+  if (!layout_.is_free(from) || !layout_.is_free(to)) return -1;
+  return distance_[static_cast<size_t>(index(to)) * cells_ + index(from)];
+}
+
+MazeCell MazeRoutes::next(const MazeCell& from, const MazeCell& to) const {
+  const int left = distance(from, to);
+  if (left <= 0) return from;
+  for (const auto& m : kRouteMoves) {
+    const MazeCell n{from.row + m[0], from.col + m[1]};
+    if (layout_.is_free(n) && distance(n, to) == left - 1) return n;
+  }
+  return from;
+}
 
 }  // namespace fist
