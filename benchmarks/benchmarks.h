@@ -10,5 +10,6 @@ int control_step_benchmark(const cli::Argv& argv);
 int train_benchmark(const cli::Argv& argv);
 int kitchen_step_benchmark(const cli::Argv& argv);
 int kitchen_expert_benchmark(const cli::Argv& argv);
+int antmaze_step_benchmark(const cli::Argv& argv);
 
 }  // namespace fist::bench

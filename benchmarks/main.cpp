@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
       {"train", "Skill-model training windows per second (PointMaze / Kitchen shapes)", fist::bench::train_benchmark},
       {"kitchen-step", "Kitchen environment steps per second beside the bare mj_step rate", fist::bench::kitchen_step_benchmark},
       {"kitchen-expert", "the Kitchen expert's share of the data generator's time", fist::bench::kitchen_expert_benchmark},
+      {"antmaze-step", "AntMaze physics steps/s (maze and one-cell maze) and the data generator's rows/s", fist::bench::antmaze_step_benchmark},
   };
   try {
     return fist::cli::dispatch("fist_bench", table, fist::cli::Argv(argv + 1, argv + argc));

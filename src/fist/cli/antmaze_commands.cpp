@@ -7,7 +7,9 @@
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/progress.h"
+#include "fist/data/hdf5_io.h"
 #include "fist/tasks/antmaze/ant_controller.h"
+#include "fist/tasks/antmaze/antmaze_data.h"
 
 namespace fist::cli {
 namespace {
@@ -52,6 +54,72 @@ int controller_command(const Argv& argv) {
   return 0;
 }
 
+int data_command(const Argv& argv) {
+  Args args("fist antmaze data --out DIR [--layout NAME|FILE] [--episodes N] [options]",
+            "Generates AntMaze offline data as D4RL's antmaze-*-diverse: episodes of 1,001 steps from random "
+            "free-cell starts to random goals, the controller's actions with N(0, 0.2^2) noise. Shards are "
+            "kept when killed, and a rerun makes only the missing ones; writes DIR/antmaze_data.h5 and "
+            "DIR/summary.json.");
+  args.required("out", "output folder")
+      .option("layout", "large", "maze layout: a built-in name (e.g. left-blocked) or a layout file")
+      .option("episodes", "1000", "episodes (x 1,001 rows: about 1M rows)")
+      .option("rows", "1001", "rows per episode")
+      .option("noise", "0.2", "N(0, sd^2) added to every action element")
+      .option("seed", "0", "random seed (episode e draws from derive_seed(seed, e))")
+      .option("episodes-per-shard", "50", "episodes per shard file")
+      .option("workers", std::to_string(default_workers()), "threads, each making whole shards")
+      .option("precision", "float32", "float32 (D4RL's) or float64")
+      .flag("gzip", "compress the HDF5 files");
+  if (!args.parse(argv)) return 0;
+  const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
+  AntMazeDataConfig c;
+  c.episodes = args.integer("episodes");
+  c.episodes_per_shard = args.integer("episodes-per-shard");
+  c.seed = args.seed("seed");
+  c.workers = static_cast<int>(args.integer("workers"));
+  c.gzip = args.is_set("gzip");
+  c.episode.rows = static_cast<int>(args.integer("rows"));
+  c.episode.action_noise = args.number("noise");
+  c.episode.precision = parse_precision(args.str("precision"));
+  const AntMazeDataSummary s = generate_antmaze_dataset(layout, args.str("out"), c);
+  std::printf("%lld rows, %lld episodes on maze %s (%d shards made, %d kept) in %.1f s; %lld episodes reached "
+              "their goal (mean %.1f steps), %lld with a fall\n",
+              static_cast<long long>(s.rows), static_cast<long long>(s.episodes), layout.name().c_str(), s.shards_made,
+              s.shards_kept, s.seconds, static_cast<long long>(s.reached), s.mean_steps_to_goal,
+              static_cast<long long>(s.fell));
+  return 0;
+}
+
+int demos_command(const Argv& argv) {
+  Args args("fist antmaze demos --region left|right|bottom --out FILE [options]",
+            "Generates demonstrations on the unblocked maze from random starts outside the region (cells free "
+            "in the region's blocked layout) to the centre of the region's target cell.");
+  args.required("region", "left, right or bottom")
+      .required("out", "output HDF5 file")
+      .option("layout", "large", "the maze the demos walk in")
+      .option("count", "10", "demonstrations")
+      .option("seed", "0", "random seed")
+      .option("noise", "0.2", "N(0, sd^2) added to every action element")
+      .option("min-length", "100", "shorter demos are discarded")
+      .option("max-steps", "1000", "a demo that has not arrived by then is discarded")
+      .option("precision", "float32", "float32 or float64");
+  if (!args.parse(argv)) return 0;
+  const MazeRegion& region = maze_region(args.str("region"));
+  AntMazeDemoConfig c;
+  c.count = static_cast<int>(args.integer("count"));
+  c.seed = args.seed("seed");
+  c.action_noise = args.number("noise");
+  c.min_length = static_cast<int>(args.integer("min-length"));
+  c.max_steps = static_cast<int>(args.integer("max-steps"));
+  c.precision = parse_precision(args.str("precision"));
+  const Dataset demos = generate_antmaze_demos(MazeLayout::resolve(args.str("layout")),
+                                               MazeLayout::builtin(region.blocked_layout), region.target, c);
+  write_d4rl(args.str("out"), demos);
+  std::printf("%d demos, %lld rows to cell (%d, %d) -> %s\n", c.count, static_cast<long long>(demos.size()),
+              region.target.row, region.target.col, args.str("out").c_str());
+  return 0;
+}
+
 }  // namespace
 
 int antmaze_command(const Argv& argv) {
@@ -59,6 +127,8 @@ int antmaze_command(const Argv& argv) {
                   {
                       {"controller", "measure the goal-reaching controller between random start-goal pairs",
                        controller_command},
+                      {"data", "generate offline data (random starts and goals, noisy controller)", data_command},
+                      {"demos", "generate demonstrations into a region's target", demos_command},
                   },
                   argv);
 }

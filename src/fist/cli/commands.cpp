@@ -35,7 +35,7 @@ int run(int argc, char** argv) {
   const Argv args(argv + 1, argv + argc);
   const std::vector<Subcommand> top = {
       {"maze", "PointMaze: layouts, offline data, demonstrations, pictures", maze_command},
-      {"antmaze", "AntMaze: the ant, its goal-reaching controller", antmaze_command},
+      {"antmaze", "AntMaze: the goal-reaching controller, offline data and demonstrations", antmaze_command},
       {"kitchen", "Kitchen: the scripted expert, its data and demonstrations", kitchen_command},
       {"dataset", "inspect D4RL / Minari dataset files", dataset_command},
       {"train", "train the skill model or the contrastive distance", train_command},

@@ -15,12 +15,6 @@
 namespace fist::cli {
 namespace {
 
-Precision parse_precision(const std::string& s) {
-  if (s == "float32") return Precision::Float32;
-  if (s == "float64") return Precision::Float64;
-  throw Error("--precision must be float32 or float64, got '" + s + "'");
-}
-
 int layout_command(const Argv& argv) {
   Args args("fist maze layout [--layout NAME|FILE]",
             "Prints a maze layout (rows are the x index, columns the y index), or lists the built-in ones.");

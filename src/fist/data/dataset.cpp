@@ -6,6 +6,12 @@
 
 namespace fist {
 
+Precision parse_precision(const std::string& text) {
+  if (text == "float32") return Precision::Float32;
+  if (text == "float64") return Precision::Float64;
+  throw Error("precision must be float32 or float64, got '" + text + "'");
+}
+
 void Dataset::reserve(int64_t rows) {
   observations.values.reserve(static_cast<size_t>(rows * observations.cols));
   actions.values.reserve(static_cast<size_t>(rows * actions.cols));

@@ -11,6 +11,8 @@
 namespace fist {
 
 enum class Precision { Float32, Float64 };
+// "float32" or "float64"; anything else is an error naming the text.
+Precision parse_precision(const std::string& text);
 
 // A row-major 2-D array (rows x cols) of doubles; cols == 1 for per-row scalars.
 struct Array2D {

@@ -2,19 +2,15 @@
 
 #include <nlohmann/json.hpp>
 
-#include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
-#include <mutex>
-#include <thread>
 
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
-#include "fist/common/progress.h"
 #include "fist/common/rng.h"
 #include "fist/data/hdf5_io.h"
+#include "fist/data/shard_generation.h"
 #include "fist/tasks/kitchen/kitchen.h"
 
 namespace fist {
@@ -60,77 +56,29 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
   const auto start = std::chrono::steady_clock::now();
   const std::vector<KitchenTask> combinations(
       kitchen_combinations().begin(), kitchen_combinations().begin() + (config.combinations > 0 ? config.combinations : known));
-  const fs::path shard_dir = fs::path(dir) / "shards";
-  fs::create_directories(shard_dir);
-
-  // Shards made with other settings are not mixed in: the settings file must match or be absent.
-  const nlohmann::json settings = settings_of(config);
-  const std::string settings_path = (shard_dir / "settings.json").string();
-  if (fs::exists(settings_path)) {
-    const nlohmann::json old = nlohmann::json::parse(read_text_file(settings_path));
-    if (old != settings)
-      throw Error("Kitchen data: " + shard_dir.string() + " holds shards made with other settings (" + old.dump() +
-                  "); remove the folder or use another --out");
-  } else {
-    write_text_atomically(settings_path, settings.dump(2) + "\n");
-  }
-
-  std::vector<std::string> shard_paths;
-  std::vector<size_t> missing;
-  for (size_t c = 0; c < combinations.size(); ++c) {
-    shard_paths.push_back((shard_dir / (two_digits(c) + "-" + kitchen_combination_name(combinations[c]) + ".h5")).string());
-    if (!fs::exists(shard_paths.back())) missing.push_back(c);
-  }
-
   KitchenEpisodeConfig episode_config = config.episode;
   if (!episode_config.model) episode_config.model = std::make_shared<const KitchenModel>(episode_config.model_folder);
 
+  ShardPlan plan;
+  plan.dir = dir;
+  plan.settings_json = settings_of(config).dump();
+  for (size_t c = 0; c < combinations.size(); ++c)
+    plan.names.push_back(two_digits(c) + "-" + kitchen_combination_name(combinations[c]));
+  plan.workers = config.workers;
+  plan.gzip = config.gzip;
+  plan.label = "Kitchen data";
+  plan.units_per_shard = config.episodes_per_combination;
+  const ShardRun run = generate_shards(plan, [&](size_t c, const std::function<void()>& count) {
+    KitchenEpisodeConfig counted = episode_config;
+    counted.on_episode = count;
+    return generate_kitchen_episodes(combinations[c], config.episodes_per_combination, derive_seed(config.seed, c),
+                                     counted);
+  });
   KitchenDatasetSummary summary;
-  summary.shards_kept = static_cast<int>(combinations.size() - missing.size());
-  summary.shards_made = static_cast<int>(missing.size());
-  const int64_t total_episodes = static_cast<int64_t>(missing.size()) * config.episodes_per_combination;
-  std::atomic<size_t> next{0};
-  std::atomic<int64_t> done_episodes{0};
-  std::atomic<int> finished_workers{0};
-  std::mutex failure_mutex;
-  std::exception_ptr failure;
-  const auto work = [&]() {
-    struct Finish {
-      std::atomic<int>& n;
-      ~Finish() { ++n; }
-    } finish{finished_workers};
-    try {
-      for (;;) {
-        const size_t k = next.fetch_add(1);
-        if (k >= missing.size()) return;
-        const size_t c = missing[k];
-        KitchenEpisodeConfig counted = episode_config;
-        counted.on_episode = [&done_episodes] { ++done_episodes; };
-        const Dataset shard = generate_kitchen_episodes(combinations[c], config.episodes_per_combination,
-                                                        derive_seed(config.seed, c), counted);
-        WriteOptions w;
-        w.gzip = config.gzip;
-        write_d4rl(shard_paths[c], shard, w);
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      next = missing.size();  // the others stop after their shard
-    }
-  };
-  {
-    Progress progress("kitchen data", total_episodes, "episodes");
-    std::vector<std::thread> threads;
-    const int n = std::min<int>(config.workers, static_cast<int>(std::max<size_t>(missing.size(), 1)));
-    for (int i = 0; i < n; ++i) threads.emplace_back(work);
-    while (finished_workers < n) {
-      progress.tick(done_episodes);
-      std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    }
-    for (auto& t : threads) t.join();
-    progress.finish();
-  }
-  if (failure) std::rethrow_exception(failure);
+  summary.shards_kept = run.kept;
+  summary.shards_made = run.made;
+  const nlohmann::json settings = settings_of(config);
+  const std::vector<std::string>& shard_paths = run.paths;
 
   // Merge, filter, demos.
   std::vector<Dataset> shards;
