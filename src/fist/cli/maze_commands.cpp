@@ -10,7 +10,7 @@
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/tasks/pointmaze/maze_data.h"
-#include "fist/tasks/pointmaze/maze_plot.h"
+#include "fist/evaluation/maze_plot.h"
 
 namespace fist::cli {
 namespace {

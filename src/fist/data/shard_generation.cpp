@@ -35,10 +35,16 @@ ShardRun generate_shards(const ShardPlan& plan, const ShardMaker& make) {
   }
 
   ShardRun run;
+  if (!plan.units.empty() && plan.units.size() != plan.names.size())
+    throw Error(plan.label + ": " + std::to_string(plan.units.size()) + " unit counts for " +
+                std::to_string(plan.names.size()) + " shards");
   std::vector<size_t> missing;
+  int64_t total_units = 0;
   for (size_t k = 0; k < plan.names.size(); ++k) {
     run.paths.push_back((shard_dir / (plan.names[k] + ".h5")).string());
-    if (!fs::exists(run.paths.back())) missing.push_back(k);
+    if (fs::exists(run.paths.back())) continue;
+    missing.push_back(k);
+    total_units += plan.units.empty() ? 1 : plan.units[k];
   }
   run.kept = static_cast<int>(plan.names.size() - missing.size());
   run.made = static_cast<int>(missing.size());
@@ -70,7 +76,7 @@ ShardRun generate_shards(const ShardPlan& plan, const ShardMaker& make) {
     }
   };
   {
-    Progress progress(plan.label, static_cast<int64_t>(missing.size()) * plan.units_per_shard, plan.unit);
+    Progress progress(plan.label, total_units, plan.unit);
     std::vector<std::thread> threads;
     const int n = std::min<int>(plan.workers, static_cast<int>(std::max<size_t>(missing.size(), 1)));
     for (int i = 0; i < n; ++i) threads.emplace_back(work);

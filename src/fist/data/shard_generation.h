@@ -19,7 +19,7 @@ struct ShardPlan {
   bool gzip = false;
   std::string label = "data";      // names the data in progress lines and errors
   std::string unit = "episodes";   // what `count` counts, for the progress line
-  int64_t units_per_shard = 1;     // the progress line's total is this times the missing shards
+  std::vector<int64_t> units;      // per shard, how many `count` calls it makes (the progress line's total)
 };
 
 struct ShardRun {

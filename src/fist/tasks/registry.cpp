@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "fist/common/error.h"
+#include "fist/tasks/antmaze/antmaze_task.h"
 #include "fist/tasks/kitchen/kitchen_task.h"
 #include "fist/tasks/pointmaze/pointmaze_task.h"
 
@@ -13,6 +14,7 @@ const std::vector<const Task*>& tasks() {
   static const std::vector<std::unique_ptr<Task>> owned = [] {
     std::vector<std::unique_ptr<Task>> t;
     t.push_back(make_pointmaze_task());
+    t.push_back(make_antmaze_task());
     t.push_back(make_kitchen_task());
     return t;
   }();

@@ -210,6 +210,7 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   TrainingLoopSpec spec =
       training_loop_spec(config, "train skills (" + out_dir + ")",
                          finetuning ? "finetune skills" : "train skills", hooks);
+  spec.grad_clip_norm = config.grad_clip_norm;
   if (validation_sampler) {
     spec.validate_every = config.validate_every;
     spec.validate = [&] {

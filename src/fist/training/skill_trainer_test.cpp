@@ -16,6 +16,7 @@
 #include "fist/models/radam.h"
 #include "fist/models/torch_setup.h"
 #include "fist/training/checkpoint.h"
+#include "fist/training/training_loop.h"
 
 namespace fist {
 namespace {
@@ -432,4 +433,31 @@ TEST(TrainingConfig, DistanceConfigJsonRoundTrips) {
 }
 
 }  // namespace
+// A gradient clip bounds the step: plain SGD (lr 1) on a loss with a gradient of norm 2000 moves the
+// parameters by exactly the clip's norm; without one, by the whole gradient.
+TEST(TrainingLoop, GradientClipBoundsTheStepsNorm) {
+  for (const double clip : {0.0, 0.5}) {
+    torch::Tensor p = torch::zeros({4}, torch::kFloat64).set_requires_grad(true);
+    torch::optim::SGD sgd({p}, torch::optim::SGDOptions(1.0));
+    TrainingLoopSpec spec;
+    spec.what = "clip test";
+    spec.grad_clip_norm = clip;
+    const torch::Tensor loss = (p * 1000.0).sum();
+    apply_step({{"loss", loss.item<double>()}}, 1, spec, loss, {p}, sgd);
+    const double moved = p.detach().norm().item<double>();
+    EXPECT_NEAR(moved, clip > 0 ? clip : 2000.0, 1e-9) << "clip " << clip;
+  }
+}
+
+// The clip is written into a run's settings only when set, so older runs keep their keys, and a
+// negative one is refused naming the key.
+TEST(TrainingConfig, GradientClipIsWrittenOnlyWhenSet) {
+  SkillTrainingConfig c;
+  EXPECT_EQ(to_json(c).find("grad_clip_norm"), std::string::npos);
+  c.grad_clip_norm = 10;
+  EXPECT_EQ(skill_training_config_from_json(to_json(c), "c.json").grad_clip_norm, 10.0);
+  expect_error([] { skill_training_config_from_json(R"({"grad_clip_norm": -1})", "bad.json"); },
+               {"bad.json", "grad_clip_norm"});
+}
+
 }  // namespace fist

@@ -249,6 +249,8 @@ void SkillTrainingConfig::validate() const {
           p + "validate_every, checkpoint_every and log_every must be >= 1");
   require(threads >= 1, p + "threads must be >= 1, got " + std::to_string(threads));
   require(finetune == "all" || finetune == "inverse", p + "finetune must be all or inverse, got '" + finetune + "'");
+  require(grad_clip_norm >= 0 && std::isfinite(grad_clip_norm),
+          p + "grad_clip_norm must be >= 0 (0: no clipping), got " + std::to_string(grad_clip_norm));
 }
 
 void DistanceTrainingConfig::validate() const {
@@ -285,6 +287,8 @@ std::string to_json(const SkillTrainingConfig& c) {
   j["log_every"] = c.log_every;
   j["threads"] = c.threads;
   j["finetune"] = c.finetune;
+  // Written only when set, so that the settings (and cache keys) of runs without it stay as they were.
+  if (c.grad_clip_norm > 0) j["grad_clip_norm"] = c.grad_clip_norm;
   j["progress"] = c.progress;
   return j.dump(2) + "\n";
 }
@@ -344,6 +348,7 @@ SkillTrainingConfig skill_training_config_from_json(const std::string& text, con
   r.integer("log_every", c.log_every);
   r.integer("threads", c.threads);
   r.string("finetune", c.finetune);
+  r.number("grad_clip_norm", c.grad_clip_norm);
   r.boolean("progress", c.progress);
   r.ignore("inputs");
   r.finish();

@@ -31,6 +31,10 @@ struct SkillTrainingConfig {
   int64_t validate_every = 500, checkpoint_every = 500, log_every = 50;
   int threads = 1;
   std::string finetune = "all";      // when fine-tuning from a checkpoint: "all" | "inverse" (only q_psi trains)
+  // > 0: the gradients' global norm is clipped to this before every step (0: never, the authors'
+  // form). Keeps the first RAdam steps (plain momentum steps before its rectification starts)
+  // from blowing up the prior NLLs on data with large coordinates (AntMaze).
+  double grad_clip_norm = 0;
   bool progress = true;
 
   // The authors' PointMaze settings (maze model, batch 1024, uniform windows) and Kitchen settings

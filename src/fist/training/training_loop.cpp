@@ -27,6 +27,7 @@ LoopValues apply_step(LoopValues values, int64_t step, const TrainingLoopSpec& s
   check_finite_losses(values, step, spec.what);
   clear_gradients(trainable);
   loss.backward();
+  if (spec.grad_clip_norm > 0) torch::nn::utils::clip_grad_norm_(trainable, spec.grad_clip_norm);
   optimizer.step();
   return values;
 }

@@ -37,6 +37,7 @@ struct TrainingLoopSpec {
   int64_t steps = 0, batch_size = 0, log_every = 50, checkpoint_every = 500;
   bool progress = true;
   int64_t stop_after_step = 0;   // TrainingHooks::stop_after_step
+  double grad_clip_norm = 0;     // > 0: the gradients' global norm is clipped to this before each step
   // Optional held-out pass, every validate_every steps and at the end: its values are logged as a
   // {"kind": "validation"} line and kept as the run's last validation metrics.
   int64_t validate_every = 0;

@@ -154,11 +154,13 @@ AntMazeDataSummary generate_antmaze_dataset(const MazeLayout& layout, const std:
   ShardPlan plan;
   plan.dir = dir;
   plan.settings_json = settings.dump();
-  for (int64_t s = 0; s < shards; ++s) plan.names.push_back(three_digits(static_cast<size_t>(s)));
+  for (int64_t s = 0; s < shards; ++s) {
+    plan.names.push_back(three_digits(static_cast<size_t>(s)));
+    plan.units.push_back(std::min(config.episodes_per_shard, config.episodes - s * config.episodes_per_shard));
+  }
   plan.workers = config.workers;
   plan.gzip = config.gzip;
   plan.label = "AntMaze data";
-  plan.units_per_shard = config.episodes_per_shard;
   const ShardRun run = generate_shards(plan, [&](size_t s, const std::function<void()>& count) {
     const int64_t first = static_cast<int64_t>(s) * config.episodes_per_shard;
     const int64_t episodes = std::min(config.episodes_per_shard, config.episodes - first);

@@ -67,7 +67,7 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
   plan.workers = config.workers;
   plan.gzip = config.gzip;
   plan.label = "Kitchen data";
-  plan.units_per_shard = config.episodes_per_combination;
+  plan.units.assign(combinations.size(), config.episodes_per_combination);
   const ShardRun run = generate_shards(plan, [&](size_t c, const std::function<void()>& count) {
     KitchenEpisodeConfig counted = episode_config;
     counted.on_episode = count;

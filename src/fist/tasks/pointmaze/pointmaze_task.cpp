@@ -10,7 +10,7 @@
 #include "fist/common/rng.h"
 #include "fist/experiments/report.h"
 #include "fist/experiments/results.h"
-#include "fist/tasks/pointmaze/maze_plot.h"
+#include "fist/evaluation/maze_plot.h"
 #include "fist/tasks/pointmaze/oracle_policy.h"
 #include "fist/tasks/pointmaze/point_maze.h"
 

@@ -1,4 +1,4 @@
-#include "fist/tasks/pointmaze/maze_plot.h"
+#include "fist/evaluation/maze_plot.h"
 
 #include <cairo.h>
 #include <gtest/gtest.h>

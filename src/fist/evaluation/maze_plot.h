@@ -1,6 +1,7 @@
 #pragma once
 // Top-down pictures of a maze with trajectories drawn on it (offline data, demos, rollouts),
-// rendered with Cairo to PNG.
+// rendered with Cairo to PNG. Positions are in the task's world coordinates; a grid frame says how
+// they lie on the layout's grid (PointMaze and AntMaze place the same grid differently).
 #include <array>
 #include <string>
 #include <vector>
@@ -10,7 +11,15 @@
 
 namespace fist {
 
-using Path2D = std::vector<std::array<double, 2>>;  // qpos (x, y) points
+using Path2D = std::vector<std::array<double, 2>>;  // world (x, y) points
+
+// World (x, y) on the grid: continuous row = row_x x + row_y y + row0, column = col_x x + col_y y +
+// col0, where cell (i, j) spans rows i +- 0.5 and columns j +- 0.5. The default is PointMaze's
+// (D4RL maze2d: row i is x, and cell (i, j)'s centre is at qpos (i - 0.2, j - 0.2)).
+struct MazeGridFrame {
+  double row_x = 1, row_y = 0, row0 = 0.2;
+  double col_x = 0, col_y = 1, col0 = 0.2;
+};
 
 struct TrajectoryLayer {
   std::string label;
@@ -23,13 +32,14 @@ struct TrajectoryLayer {
 // Points drawn over the trajectories: dots, or crosses (e.g. the start states that failed).
 struct PointMarkers {
   std::string label;
-  std::vector<std::array<double, 2>> points;  // qpos (x, y)
+  std::vector<std::array<double, 2>> points;  // world (x, y)
   std::array<double, 4> rgba{0.1, 0.6, 0.2, 1.0};
   bool cross = false;
 };
 
 struct MazePlotOptions {
   int cell_pixels = 48;
+  MazeGridFrame frame;
   std::string title;
   std::vector<std::array<double, 2>> targets;  // drawn as stars
   // Free cells drawn tinted and hatched: e.g. the cells a blocked layout removes from the skill data.

@@ -1,4 +1,4 @@
-#include "fist/tasks/pointmaze/maze_plot.h"
+#include "fist/evaluation/maze_plot.h"
 
 #include <cairo.h>
 
@@ -11,12 +11,13 @@
 namespace fist {
 namespace {
 
-// Pixel position of qpos (x, y): row index x runs down the picture, column index y to the right,
-// as the layout reads in text. Cell (i, j)'s wall box spans qpos x in [i - 0.7, i + 0.3].
+// Pixel position of world (x, y): rows run down the picture and columns to the right, as the
+// layout reads in text.
 struct Frame {
   double scale, top;
-  double px(double y) const { return (y + 0.7) * scale; }
-  double py(double x) const { return top + (x + 0.7) * scale; }
+  MazeGridFrame grid;
+  double px(double x, double y) const { return (grid.col_x * x + grid.col_y * y + grid.col0 + 0.5) * scale; }
+  double py(double x, double y) const { return top + (grid.row_x * x + grid.row_y * y + grid.row0 + 0.5) * scale; }
 };
 
 void star(cairo_t* cr, double cx, double cy, double r) {
@@ -44,7 +45,7 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
       cairo_image_surface_create(CAIRO_FORMAT_ARGB32, width, height), cairo_surface_destroy);
   cairo_surface_t* surface = owned.get();
   cairo_t* cr = cairo_create(surface);
-  const Frame f{static_cast<double>(s), static_cast<double>(title_h)};
+  const Frame f{static_cast<double>(s), static_cast<double>(title_h), options.frame};
 
   cairo_set_source_rgb(cr, 1, 1, 1);
   cairo_paint(cr);
@@ -81,16 +82,16 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
     cairo_set_line_width(cr, layer.line_width);
     for (const auto& p : layer.paths) {
       if (p.empty()) continue;
-      cairo_move_to(cr, f.px(p[0][1]), f.py(p[0][0]));
-      for (size_t k = 1; k < p.size(); ++k) cairo_line_to(cr, f.px(p[k][1]), f.py(p[k][0]));
+      cairo_move_to(cr, f.px(p[0][0], p[0][1]), f.py(p[0][0], p[0][1]));
+      for (size_t k = 1; k < p.size(); ++k) cairo_line_to(cr, f.px(p[k][0], p[k][1]), f.py(p[k][0], p[k][1]));
       cairo_stroke(cr);
     }
     if (layer.mark_ends)
       for (const auto& p : layer.paths) {
         if (p.empty()) continue;
-        cairo_arc(cr, f.px(p.front()[1]), f.py(p.front()[0]), layer.line_width * 2.2, 0, 2 * M_PI);
+        cairo_arc(cr, f.px(p.front()[0], p.front()[1]), f.py(p.front()[0], p.front()[1]), layer.line_width * 2.2, 0, 2 * M_PI);
         cairo_fill(cr);
-        cairo_arc(cr, f.px(p.back()[1]), f.py(p.back()[0]), layer.line_width * 2.5, 0, 2 * M_PI);
+        cairo_arc(cr, f.px(p.back()[0], p.back()[1]), f.py(p.back()[0], p.back()[1]), layer.line_width * 2.5, 0, 2 * M_PI);
         cairo_stroke(cr);
       }
   }
@@ -110,9 +111,9 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
     }
   };
   for (const auto& m : options.markers)
-    for (const auto& p : m.points) marker(m, f.px(p[1]), f.py(p[0]));
+    for (const auto& p : m.points) marker(m, f.px(p[0], p[1]), f.py(p[0], p[1]));
   for (const auto& t : options.targets) {
-    star(cr, f.px(t[1]), f.py(t[0]), s * 0.3);
+    star(cr, f.px(t[0], t[1]), f.py(t[0], t[1]), s * 0.3);
     cairo_set_source_rgb(cr, 0.95, 0.75, 0.1);
     cairo_fill_preserve(cr);
     cairo_set_source_rgb(cr, 0.3, 0.2, 0.0);
