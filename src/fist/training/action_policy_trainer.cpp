@@ -26,6 +26,8 @@ void ActionTrainingConfig::validate() const {
   if (steps < 1 && epochs <= 0) throw Error("action policy training: steps or epochs must be positive");
   if (!(learning_rate > 0)) throw Error("action policy training: learning_rate must be positive");
   if (checkpoint_every < 1 || log_every < 1) throw Error("action policy training: checkpoint_every and log_every must be >= 1");
+  if (!(grad_clip_norm >= 0) || !std::isfinite(grad_clip_norm))
+    throw Error("action policy training: grad_clip_norm must be >= 0 (0: no clipping), got " + std::to_string(grad_clip_norm));
 }
 
 std::string to_json(const ActionTrainingConfig& c) {
@@ -40,6 +42,7 @@ std::string to_json(const ActionTrainingConfig& c) {
   j["checkpoint_every"] = c.checkpoint_every;
   j["log_every"] = c.log_every;
   j["threads"] = c.threads;
+  if (c.grad_clip_norm > 0) j["grad_clip_norm"] = c.grad_clip_norm;  // only when set: older runs keep their keys
   j["progress"] = c.progress;
   return j.dump(2);
 }
@@ -99,6 +102,7 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
   TrainingLoopSpec spec =
       training_loop_spec(config, "train action policy (" + out_dir + ")",
                          finetuning ? "finetune policy" : "train policy", hooks);
+  spec.grad_clip_norm = config.grad_clip_norm;
   const int64_t S = data.observation_dim(), A = data.action_dim(), H = config.horizon, B = config.batch_size;
   std::vector<float> windows_s(static_cast<size_t>(B * sampler.state_floats()));
   std::vector<float> windows_a(static_cast<size_t>(B * sampler.action_floats()));

@@ -23,6 +23,7 @@ struct ActionTrainingConfig {
   uint64_t seed = 0;
   int64_t checkpoint_every = 500, log_every = 50;
   int threads = 1;
+  double grad_clip_norm = 0;  // > 0: the gradients' global norm is clipped to this (SkillTrainingConfig's)
   bool progress = true;
   void validate() const;
 };

@@ -20,6 +20,7 @@ Method action_method(std::string name, std::string description, bool goal_condit
             pre.seed = c.base_seed();
             pre.threads = skills.threads;
             pre.progress = skills.progress;
+            pre.grad_clip_norm = c.skill_pretraining_config().grad_clip_norm;  // the task's, as for its skills
             const TrainingResult p = c.stage(kind + " pretraining", [&] {
               return train_action_policy(c.data(), pre, c.stage_dir(kind, to_json(pre)));
             });
