@@ -107,7 +107,7 @@ endfunction()
 
 fist_layer(common DEPS nlohmann_json::nlohmann_json)
 fist_layer(data DEPS fist_common hdf5::hdf5)
-fist_layer(envs DEPS fist_common)
+fist_layer(envs DEPS fist_common mujoco::mujoco)
 fist_layer(models DEPS fist_common ${TORCH_LIBRARIES})
 fist_layer(training DEPS fist_data fist_models)
 fist_layer(agents DEPS fist_training)

@@ -180,4 +180,31 @@ std::vector<Path2D> episode_paths(const Dataset& data, const std::vector<Episode
   return paths;
 }
 
+void render_maze_rollouts_png(const MazeLayout& maze, const MazeLayout& data_layout, const std::array<double, 2>& target,
+                              const Dataset& demos, const Rollouts& rollouts, size_t success_metric,
+                              MazePlotOptions plot, const std::string& path) {
+  const size_t S = static_cast<size_t>(rollouts.observation_size);
+  std::vector<Path2D> paths;
+  for (const auto& e : rollouts.episodes) {
+    if (e.run != 0) continue;
+    Path2D p;
+    for (size_t k = 0; k + S <= e.observations.size(); k += S) p.push_back({e.observations[k], e.observations[k + 1]});
+    paths.push_back(p);
+  }
+  plot.targets.push_back(target);
+  for (const auto& c : maze.free_cells())
+    if (data_layout.is_wall(c.row, c.col)) plot.shaded_cells.push_back(c);
+  plot.shaded_label = "walled off in the offline data (" + data_layout.name() + ")";
+  PointMarkers solved{"starts solved in every run", {}, {0.1, 0.45, 0.85, 1.0}, false};
+  PointMarkers failed{"starts failed in some run", {}, {0.85, 0.1, 0.1, 1.0}, true};
+  const auto means = per_start_means(rollouts, rollouts.summary.metrics.size());
+  for (size_t k = 0; k < rollouts.starts.size(); ++k)
+    (means[k].at(success_metric) >= 1.0 ? solved : failed).points.push_back({rollouts.starts[k][0], rollouts.starts[k][1]});
+  plot.markers.insert(plot.markers.begin(), {solved, failed});
+  render_maze_png(maze,
+                  {{"demonstrations", episode_paths(demos, split_episodes(demos), 100), {0.85, 0.2, 0.15, 0.9}, 2.4, true},
+                   {"rollouts (run 0)", paths, {0.1, 0.55, 0.3, 0.85}, 1.8, true}},
+                  plot, path);
+}
+
 }  // namespace fist

@@ -8,6 +8,7 @@
 
 #include "fist/data/dataset.h"
 #include "fist/envs/maze_layout.h"
+#include "fist/evaluation/rollout.h"
 
 namespace fist {
 
@@ -55,5 +56,13 @@ void render_maze_png(const MazeLayout& layout, const std::vector<TrajectoryLayer
 // every `stride` rows.
 std::vector<Path2D> episode_paths(const Dataset& data, const std::vector<Episode>& episodes, size_t max_paths,
                                   int stride = 1);
+
+// The rollouts picture of a maze task: the demos and run 0 from every start over `maze`, the cells
+// `data_layout` walls off hatched, `target` starred, and every start marked solved (the metric at
+// `success_metric` is 1 in every run) or failed. `plot` gives the title, the grid frame and any
+// markers of the task's own (drawn after the starts').
+void render_maze_rollouts_png(const MazeLayout& maze, const MazeLayout& data_layout, const std::array<double, 2>& target,
+                              const Dataset& demos, const Rollouts& rollouts, size_t success_metric,
+                              MazePlotOptions plot, const std::string& path);
 
 }  // namespace fist

@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <sstream>
 
 #include "fist/common/error.h"
+#include "fist/envs/mjcf.h"
 
 namespace fist {
 
@@ -85,21 +85,13 @@ std::string AntMazeModel::mjcf(const MazeLayout& layout) {
 }
 
 AntMazeModel::AntMazeModel(const MazeLayout& layout) : layout_(layout) {
-  const std::string xml = mjcf(layout);
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  const char* filename = "ant_maze.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), filename, static_cast<int>(xml.size())) != 0)
-    throw Error("MuJoCo: cannot create the in-memory model file");
-  const int index = mj_findFileVFS(vfs.get(), filename);
-  std::memcpy(vfs->filedata[index], xml.data(), xml.size());
-  char error[1000] = "";
-  model_ = mj_loadXML(filename, vfs.get(), error, sizeof error);
-  mj_deleteVFS(vfs.get());
-  if (!model_) throw Error("MuJoCo could not compile the ant maze '" + layout.name() + "': " + error);
-  if (model_->nq != AntMaze::kQpos || model_->nv != AntMaze::kQvel || model_->nu != AntMaze::kActions)
-    throw Error("the ant maze model has unexpected sizes (nq " + std::to_string(model_->nq) + ", nv " +
-                std::to_string(model_->nv) + ", nu " + std::to_string(model_->nu) + ")");
+  model_ = compile_mjcf(mjcf(layout), "the ant maze '" + layout.name() + "'");
+  if (model_->nq != AntMaze::kQpos || model_->nv != AntMaze::kQvel || model_->nu != AntMaze::kActions) {
+    const int nq = model_->nq, nv = model_->nv, nu = model_->nu;
+    mj_deleteModel(model_);
+    throw Error("the ant maze model has unexpected sizes (nq " + std::to_string(nq) + ", nv " + std::to_string(nv) +
+                ", nu " + std::to_string(nu) + ")");
+  }
 }
 
 AntMazeModel::~AntMazeModel() {

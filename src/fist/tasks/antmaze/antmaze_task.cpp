@@ -170,6 +170,10 @@ class AntMazeTask final : public Task {
     // The authors' AntMaze latent size; their batch of 128 is left at the maze's 1024 (the same
     // windows in an eighth of the steps on a CPU).
     c.model.latent_dim = 32;
+    // The authors' KL weight 1e-2 collapses the posterior on this data (KL 0.0006 per dimension
+    // after 2,500 steps: the walking direction is already in the velocities, so z carried
+    // nothing and FIST could not turn); 1e-3 keeps about 0.9 per dimension (docs/design.md, AntMaze).
+    c.model.beta = 1e-3;
     c.model.with_state_prior = true;  // SPiRL's prior beside FIST's inverse model, as PointMaze's
     // Positions up to 36 m: without a clip the priors' NLLs blow up in RAdam's first plain steps.
     c.grad_clip_norm = 10;
@@ -328,21 +332,16 @@ EvaluationScene AntMazeTask::scene(const std::string& variant, const std::map<st
   };
   s.render = [maze, data_layout, target](const Dataset& demos, const Rollouts& rollouts, const std::string& title,
                                          const std::string& path) {
+    // Where each episode of run 0 first fell.
     const size_t S = static_cast<size_t>(rollouts.observation_size);
-    std::vector<Path2D> paths;
     PointMarkers falls{"where the ant fell", {}, {0.55, 0.1, 0.65, 1.0}, true};
     for (const auto& e : rollouts.episodes) {
       if (e.run != 0) continue;
-      Path2D p;
-      bool fell = false;
-      for (size_t k = 0; k + S <= e.observations.size(); k += S) {
-        p.push_back({e.observations[k], e.observations[k + 1]});
-        if (!fell && e.observations[k + 2] < AntMaze::kFallenHeight) {
-          fell = true;
+      for (size_t k = 0; k + S <= e.observations.size(); k += S)
+        if (e.observations[k + 2] < AntMaze::kFallenHeight) {
           falls.points.push_back({e.observations[k], e.observations[k + 1]});
+          break;
         }
-      }
-      paths.push_back(p);
     }
     MazePlotOptions plot;
     plot.frame = antmaze_grid_frame();
@@ -350,20 +349,8 @@ EvaluationScene AntMazeTask::scene(const std::string& variant, const std::map<st
     std::snprintf(full, sizeof full, "%s (success %.2f, fell %.2f)", title.c_str(), rollouts.summary.metrics.at(1).mean,
                   rollouts.summary.metrics.at(2).mean);
     plot.title = full;
-    plot.targets.push_back(target);
-    for (const auto& c : maze.free_cells())
-      if (data_layout.is_wall(c.row, c.col)) plot.shaded_cells.push_back(c);
-    plot.shaded_label = "walled off in the offline data (" + data_layout.name() + ")";
-    PointMarkers solved{"starts solved in every run", {}, {0.1, 0.45, 0.85, 1.0}, false};
-    PointMarkers failed{"starts failed in some run", {}, {0.85, 0.1, 0.1, 1.0}, true};
-    const auto means = per_start_means(rollouts, rollouts.summary.metrics.size());
-    for (size_t k = 0; k < rollouts.starts.size(); ++k)
-      (means[k].at(1) >= 1.0 ? solved : failed).points.push_back({rollouts.starts[k][0], rollouts.starts[k][1]});
-    plot.markers = {solved, failed, falls};
-    render_maze_png(maze,
-                    {{"demonstrations", episode_paths(demos, split_episodes(demos), 100), {0.85, 0.2, 0.15, 0.9}, 2.4, true},
-                     {"rollouts (run 0)", paths, {0.1, 0.55, 0.3, 0.85}, 1.8, true}},
-                    plot, path);
+    plot.markers.push_back(falls);
+    render_maze_rollouts_png(maze, data_layout, target, demos, rollouts, 1, plot, path);
   };
   return s;
 }

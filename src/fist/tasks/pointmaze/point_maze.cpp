@@ -4,10 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <sstream>
 
 #include "fist/common/error.h"
+#include "fist/envs/mjcf.h"
 
 namespace fist {
 
@@ -46,18 +46,7 @@ std::string PointMazeModel::mjcf(const MazeLayout& layout) {
 }
 
 PointMazeModel::PointMazeModel(const MazeLayout& layout) : layout_(layout) {
-  const std::string xml = mjcf(layout);
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  const char* filename = "point_maze.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), filename, static_cast<int>(xml.size())) != 0)
-    throw Error("MuJoCo: cannot create the in-memory model file");
-  const int index = mj_findFileVFS(vfs.get(), filename);
-  std::memcpy(vfs->filedata[index], xml.data(), xml.size());
-  char error[1000] = "";
-  model_ = mj_loadXML(filename, vfs.get(), error, sizeof error);
-  mj_deleteVFS(vfs.get());
-  if (!model_) throw Error("MuJoCo could not compile the maze '" + layout.name() + "': " + error);
+  model_ = compile_mjcf(mjcf(layout), "the maze '" + layout.name() + "'");
 }
 
 PointMazeModel::~PointMazeModel() {

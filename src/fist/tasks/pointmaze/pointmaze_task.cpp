@@ -252,33 +252,11 @@ EvaluationScene PointMazeTask::scene(const std::string& variant, const std::map<
   };
   s.render = [maze, data_layout, target](const Dataset& demos, const Rollouts& rollouts, const std::string& title,
                                          const std::string& path) {
-    std::vector<Path2D> paths;
-    const size_t S = static_cast<size_t>(rollouts.observation_size);
-    for (const auto& e : rollouts.episodes) {
-      if (e.run != 0) continue;
-      Path2D p;
-      for (size_t k = 0; k + S <= e.observations.size(); k += S) p.push_back({e.observations[k], e.observations[k + 1]});
-      paths.push_back(p);
-    }
     MazePlotOptions plot;
     char full[256];
     std::snprintf(full, sizeof full, "%s (success %.2f)", title.c_str(), rollouts.summary.metrics.at(1).mean);
     plot.title = full;
-    plot.targets.push_back(target);
-    for (const auto& c : maze.free_cells())
-      if (data_layout.is_wall(c.row, c.col)) plot.shaded_cells.push_back(c);
-    plot.shaded_label = "walled off in the offline data (" + data_layout.name() + ")";
-    // Every start: a dot where it succeeded in every run, a cross where it failed in some.
-    PointMarkers solved{"starts solved in every run", {}, {0.1, 0.45, 0.85, 1.0}, false};
-    PointMarkers failed{"starts failed in some run", {}, {0.85, 0.1, 0.1, 1.0}, true};
-    const auto means = per_start_means(rollouts, rollouts.summary.metrics.size());
-    for (size_t k = 0; k < rollouts.starts.size(); ++k)
-      (means[k].at(1) >= 1.0 ? solved : failed).points.push_back({rollouts.starts[k][0], rollouts.starts[k][1]});
-    plot.markers = {solved, failed};
-    render_maze_png(maze,
-                    {{"demonstrations", episode_paths(demos, split_episodes(demos), 100), {0.85, 0.2, 0.15, 0.9}, 2.4, true},
-                     {"rollouts (run 0)", paths, {0.1, 0.55, 0.3, 0.85}, 1.8, true}},
-                    plot, path);
+    render_maze_rollouts_png(maze, data_layout, target, demos, rollouts, 1, plot, path);
   };
   return s;
 }
