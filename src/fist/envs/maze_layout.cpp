@@ -206,4 +206,35 @@ MazeCell MazeRoutes::next(const MazeCell& from, const MazeCell& to) const {
   return from;
 }
 
+std::vector<MazeTaskRegion> paper_maze_task_regions() {
+  std::vector<MazeTaskRegion> regions;
+  for (const auto& name : maze_region_names()) {
+    const MazeRegion& r = maze_region(name);
+    regions.push_back({r.name, MazeLayout::builtin(r.blocked_layout), r.target});
+  }
+  return regions;
+}
+
+void check_maze_task_regions(const std::string& task, const MazeLayout& maze, const std::vector<MazeTaskRegion>& regions) {
+  if (regions.empty()) throw Error(task + ": no region");
+  for (const auto& r : regions) {
+    if (!maze.is_free(r.target))
+      throw Error(task + ": region " + r.name + "'s target cell (" + std::to_string(r.target.row) + ", " +
+                  std::to_string(r.target.col) + ") is not free in " + maze.name());
+    if (r.data_layout.rows() != maze.rows() || r.data_layout.cols() != maze.cols())
+      throw Error(task + ": region " + r.name + "'s data layout " + r.data_layout.name() + " is not the size of " +
+                  maze.name());
+  }
+}
+
+const MazeTaskRegion& find_maze_task_region(const std::string& task_name, const std::vector<MazeTaskRegion>& regions,
+                                            const std::string& name) {
+  std::string known;
+  for (const auto& r : regions) {
+    if (r.name == name) return r;
+    known += (known.empty() ? "" : ", ") + r.name;
+  }
+  throw Error("unknown " + task_name + " region '" + name + "' (expected one of: " + known + ")");
+}
+
 }  // namespace fist

@@ -75,4 +75,21 @@ struct MazeRegion {
 const MazeRegion& maze_region(const std::string& name);
 std::vector<std::string> maze_region_names();
 
+// A region of a maze task (PointMaze, AntMaze): its offline data is collected in `data_layout` (the
+// maze with the region walled off); its demos go to `target`, a cell inside the region, in the
+// task's maze.
+struct MazeTaskRegion {
+  std::string name;
+  MazeLayout data_layout;
+  MazeCell target;
+};
+// The paper's three regions of LARGE (maze_region()), with their blocked layouts.
+std::vector<MazeTaskRegion> paper_maze_task_regions();
+// Throws fist::Error naming `task` ("PointMaze task 'pointmaze'") and the region when there is no
+// region, a target is not free in `maze`, or a data layout is not the size of `maze`.
+void check_maze_task_regions(const std::string& task, const MazeLayout& maze, const std::vector<MazeTaskRegion>& regions);
+// The region named `name`; throws fist::Error naming `task_name`'s known ones.
+const MazeTaskRegion& find_maze_task_region(const std::string& task_name, const std::vector<MazeTaskRegion>& regions,
+                                            const std::string& name);
+
 }  // namespace fist

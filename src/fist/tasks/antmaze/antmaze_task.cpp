@@ -112,16 +112,7 @@ std::vector<std::vector<double>> demo_starts(const Dataset& demos) {
 class AntMazeTask final : public Task {
  public:
   explicit AntMazeTask(AntMazeTaskConfig config) : config_(std::move(config)) {
-    if (config_.regions.empty()) throw Error("AntMaze task '" + config_.name + "': no region");
-    for (const auto& r : config_.regions) {
-      if (!config_.maze.is_free(r.target))
-        throw Error("AntMaze task '" + config_.name + "': region " + r.name + "'s target cell (" +
-                    std::to_string(r.target.row) + ", " + std::to_string(r.target.col) + ") is not free in " +
-                    config_.maze.name());
-      if (r.data_layout.rows() != config_.maze.rows() || r.data_layout.cols() != config_.maze.cols())
-        throw Error("AntMaze task '" + config_.name + "': region " + r.name + "'s data layout " +
-                    r.data_layout.name() + " is not the size of " + config_.maze.name());
-    }
+    check_maze_task_regions("AntMaze task '" + config_.name + "'", config_.maze, config_.regions);
   }
   std::string name() const override { return config_.name; }
   std::string title() const override { return "AntMaze"; }
@@ -188,7 +179,7 @@ class AntMazeTask final : public Task {
   }
 
   std::string data_settings(const std::string& variant, const Budget& budget, uint64_t seed) const override {
-    return nlohmann::json::parse(dataset_settings(variant, budget, seed)).dump();
+    return dataset_settings(variant, budget, seed);
   }
   // Generated shard by shard under `shared_dir` (a killed run keeps its finished shards), in a
   // folder named by the settings.
@@ -270,12 +261,7 @@ class AntMazeTask final : public Task {
 
  private:
   const AntMazeRegion& find(const std::string& variant) const {
-    std::string known;
-    for (const auto& r : config_.regions) {
-      if (r.name == variant) return r;
-      known += (known.empty() ? "" : ", ") + r.name;
-    }
-    throw Error("unknown " + config_.name + " region '" + variant + "' (expected one of: " + known + ")");
+    return find_maze_task_region(config_.name, config_.regions, variant);
   }
   AntMazeDataConfig dataset_config(const Budget& budget, uint64_t seed) const {
     AntMazeDataConfig c;
@@ -360,10 +346,7 @@ EvaluationScene AntMazeTask::scene(const std::string& variant, const std::map<st
 AntMazeTaskConfig paper_antmaze_config() {
   AntMazeTaskConfig c;
   c.maze = MazeLayout::builtin("large");
-  for (const auto& name : maze_region_names()) {
-    const MazeRegion& r = maze_region(name);
-    c.regions.push_back({r.name, MazeLayout::builtin(r.blocked_layout), r.target});
-  }
+  c.regions = paper_maze_task_regions();
   c.paper_numbers = true;
   return c;
 }

@@ -15,11 +15,7 @@
 
 namespace fist {
 
-struct AntMazeRegion {
-  std::string name;
-  MazeLayout data_layout;  // the maze with the region walled off
-  MazeCell target;         // a cell inside the region; episodes succeed within 0.5 of its centre
-};
+using AntMazeRegion = MazeTaskRegion;  // targets: episodes succeed within 0.5 of the cell's centre
 
 struct AntMazeTaskConfig {
   std::string name = "antmaze";  // the task's command word

@@ -54,16 +54,7 @@ class MazeScorer final : public EpisodeScorer {
 class PointMazeTask final : public Task {
  public:
   explicit PointMazeTask(PointMazeTaskConfig config) : config_(std::move(config)) {
-    if (config_.regions.empty()) throw Error("PointMaze task '" + config_.name + "': no region");
-    for (const auto& r : config_.regions) {
-      if (!config_.maze.is_free(r.target))
-        throw Error("PointMaze task '" + config_.name + "': region " + r.name + "'s target cell (" +
-                    std::to_string(r.target.row) + ", " + std::to_string(r.target.col) + ") is not free in " +
-                    config_.maze.name());
-      if (r.data_layout.rows() != config_.maze.rows() || r.data_layout.cols() != config_.maze.cols())
-        throw Error("PointMaze task '" + config_.name + "': region " + r.name + "'s data layout " +
-                    r.data_layout.name() + " is not the size of " + config_.maze.name());
-    }
+    check_maze_task_regions("PointMaze task '" + config_.name + "'", config_.maze, config_.regions);
   }
   std::string name() const override { return config_.name; }
   std::string title() const override { return "PointMaze"; }
@@ -369,21 +360,13 @@ std::vector<std::vector<double>> maze_demo_starts(const Dataset& demos) {
 PointMazeTaskConfig paper_pointmaze_config() {
   PointMazeTaskConfig c;
   c.maze = MazeLayout::builtin("large");
-  for (const auto& name : maze_region_names()) {
-    const MazeRegion& r = maze_region(name);
-    c.regions.push_back({r.name, MazeLayout::builtin(r.blocked_layout), r.target});
-  }
+  c.regions = paper_maze_task_regions();
   c.paper_numbers = true;
   return c;
 }
 
 const PointMazeRegion& find_region(const PointMazeTaskConfig& task, const std::string& name) {
-  std::string known;
-  for (const auto& r : task.regions) {
-    if (r.name == name) return r;
-    known += (known.empty() ? "" : ", ") + r.name;
-  }
-  throw Error("unknown " + task.name + " region '" + name + "' (expected one of: " + known + ")");
+  return find_maze_task_region(task.name, task.regions, name);
 }
 
 std::unique_ptr<Task> make_pointmaze_task(PointMazeTaskConfig config) {

@@ -11,13 +11,7 @@
 
 namespace fist {
 
-// A region of a PointMaze task: the offline data is collected in `data_layout` (the maze with the
-// region walled off); the demos go to `target` (a cell inside the region) in the task's maze.
-struct PointMazeRegion {
-  std::string name;
-  MazeLayout data_layout;
-  MazeCell target;
-};
+using PointMazeRegion = MazeTaskRegion;
 
 struct PointMazeTaskConfig {
   std::string name = "pointmaze";  // the task's command word
