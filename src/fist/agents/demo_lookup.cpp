@@ -16,11 +16,11 @@ std::vector<float> DemoLookup::pooled_states(const Dataset& demos, const std::ve
 }
 
 DemoLookup::DemoLookup(const Dataset& demos, const std::vector<Episode>& demo_episodes, int64_t horizon,
-                       LookupDistance distance, DenseNetwork encoder, int64_t max_batch)
+                       LookupDistance distance, DenseNetwork encoder, int64_t max_batch, int64_t euclidean_dims)
     : horizon_(horizon),
       pool_((horizon >= 1 ? pooled_states(demos, demo_episodes)
                           : throw Error("demo look-up: horizon must be at least 1")),
-            demos.observation_dim(), distance, std::move(encoder), max_batch, "demo look-up") {
+            demos.observation_dim(), distance, std::move(encoder), max_batch, "demo look-up", euclidean_dims) {
   // Remember where each demo ends, for the look-ahead.
   for (const auto& e : demo_episodes) {
     const int64_t first = static_cast<int64_t>(lookahead_.size());

@@ -15,8 +15,9 @@ namespace fist {
 class DemoLookup {
  public:
   // `encoder` is h(s) (needed for Learned; ignored for Euclidean). Up to `max_batch` queries at once.
+  // `euclidean_dims`: the Euclidean distance over the first that many coordinates (0: all).
   DemoLookup(const Dataset& demos, const std::vector<Episode>& demo_episodes, int64_t horizon,
-             LookupDistance distance, DenseNetwork encoder, int64_t max_batch);
+             LookupDistance distance, DenseNetwork encoder, int64_t max_batch, int64_t euclidean_dims = 0);
 
   int64_t state_dim() const { return pool_.state_dim(); }
   int64_t horizon() const { return horizon_; }

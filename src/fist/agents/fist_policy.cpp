@@ -10,7 +10,7 @@ namespace fist {
 FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::vector<Episode>& demo_episodes,
                        const FistPolicyOptions& options)
     : nets_(std::move(networks)), options_(options), state_dim_(nets_.state_dim), action_dim_(nets_.action_dim),
-      latent_dim_(nets_.latent_dim) {
+      latent_dim_(nets_.latent_dim), goal_dim_(nets_.goal_dim > 0 ? nets_.goal_dim : nets_.state_dim) {
   if (options_.reselect_every < 1) throw Error("FIST policy: re-selection interval must be at least 1 step");
   if (options_.half_precision_weights)
     for (DenseNetwork* net : {&nets_.decoder, &nets_.inverse, &nets_.state_prior, &nets_.distance_encoder})
@@ -18,7 +18,10 @@ FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::v
   if (options_.max_batch < 1) throw Error("FIST policy: max batch must be at least 1");
   const bool uses_inverse = options_.source == SkillSource::InverseLookahead;
   const DenseNetwork& skill_net = uses_inverse ? nets_.inverse : nets_.state_prior;
-  const int64_t skill_inputs = uses_inverse ? 2 * state_dim_ : state_dim_;
+  if (goal_dim_ > state_dim_)
+    throw Error("FIST policy: the inverse model reads " + std::to_string(goal_dim_) + " target coordinates of a " +
+                std::to_string(state_dim_) + "-dimensional state");
+  const int64_t skill_inputs = uses_inverse ? state_dim_ + goal_dim_ : state_dim_;
   if (skill_net.empty())
     throw Error(uses_inverse ? "FIST policy: the skill model has no inverse skill model q(z | s, s')"
                              : "FIST policy: the skill model has no state prior p(z | s) (train it with the SPiRL prior)");
@@ -32,7 +35,7 @@ FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::v
     lookup_ = std::make_unique<DemoLookup>(demos, demo_episodes, options_.horizon, options_.distance,
                                            options_.distance == LookupDistance::Learned ? nets_.distance_encoder
                                                                                         : DenseNetwork{},
-                                           options_.max_batch);
+                                           options_.max_batch, options_.lookup_dims);
   } else if (options_.horizon < 1) {
     throw Error("demo look-up: horizon must be at least 1");
   }
@@ -43,7 +46,7 @@ FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::v
   for (int64_t b = 0; b < B; ++b) reset(b, static_cast<uint64_t>(b));
   z_.assign(static_cast<size_t>(B * latent_dim_), 0.f);
   obs_f_.resize(static_cast<size_t>(B * state_dim_));
-  skill_in_.resize(static_cast<size_t>(B * 2 * state_dim_));
+  skill_in_.resize(static_cast<size_t>(B * (state_dim_ + goal_dim_)));
   skill_out_.resize(static_cast<size_t>(B * 2 * latent_dim_));
   decoder_in_.resize(static_cast<size_t>(B * (state_dim_ + latent_dim_)));
   decoder_out_.resize(static_cast<size_t>(B * action_dim_));
@@ -84,9 +87,9 @@ void FistPolicy::act_batch(int64_t n, const double* observations, double* action
       switch (options_.source) {
         case SkillSource::InverseLookahead: {
           const float* target = lookup_->state(lookup_->lookahead_index(nearest_[static_cast<size_t>(i)]));
-          float* in = skill_in_.data() + i * 2 * state_dim_;
+          float* in = skill_in_.data() + i * (state_dim_ + goal_dim_);
           std::copy(s, s + state_dim_, in);
-          std::copy(target, target + state_dim_, in + state_dim_);
+          std::copy(target, target + goal_dim_, in + state_dim_);
           break;
         }
         case SkillSource::StatePrior:
@@ -112,11 +115,9 @@ void FistPolicy::act_batch_with_targets(int64_t n, const double* observations, c
   const int64_t m = due_slots(n);
   for (int64_t i = 0; i < m; ++i) {
     const int64_t b = selecting_[static_cast<size_t>(i)];
-    float* in = skill_in_.data() + i * 2 * state_dim_;
-    for (int64_t k = 0; k < state_dim_; ++k) {
-      in[k] = static_cast<float>(observations[b * state_dim_ + k]);
-      in[state_dim_ + k] = static_cast<float>(targets[b * state_dim_ + k]);
-    }
+    float* in = skill_in_.data() + i * (state_dim_ + goal_dim_);
+    for (int64_t k = 0; k < state_dim_; ++k) in[k] = static_cast<float>(observations[b * state_dim_ + k]);
+    for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] = static_cast<float>(targets[b * state_dim_ + k]);
   }
   if (m > 0) sample_skills(nets_.inverse);
   decode(n, observations, actions);

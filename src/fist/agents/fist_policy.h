@@ -29,6 +29,7 @@ struct FistNetworks {
   DenseNetwork state_prior;       // s -> (mu, log sigma) of z (SPiRL); empty when not trained
   DenseNetwork distance_encoder;  // s -> h(s); empty: Euclidean look-up only
   int64_t state_dim = 0, action_dim = 0, latent_dim = 0;
+  int64_t goal_dim = 0;  // leading coordinates of the target the inverse model reads (0: all)
   float log_sigma_min = -10.f, log_sigma_max = 2.f;
 };
 
@@ -43,6 +44,7 @@ enum class SkillSource {
 struct FistPolicyOptions {
   int64_t horizon = 10;                   // H: look-ahead along the demo
   LookupDistance distance = LookupDistance::Learned;
+  int64_t lookup_dims = 0;                // Euclidean look-up over the first k coordinates (0: all)
   SkillSource source = SkillSource::InverseLookahead;
   bool sample_z = true;                   // sample z (the authors' code) or take the mean
   int reselect_every = 1;                 // k: env steps between skill re-selections
@@ -89,7 +91,7 @@ class FistPolicy final : public BatchPolicy {
 
   FistNetworks nets_;
   FistPolicyOptions options_;
-  int64_t state_dim_, action_dim_, latent_dim_;
+  int64_t state_dim_, action_dim_, latent_dim_, goal_dim_;
   std::unique_ptr<DemoLookup> lookup_;
   // Per slot.
   std::vector<Rng> rngs_;

@@ -218,3 +218,49 @@ TEST(ExportNetworks, HalfPrecisionWeightsStayCloseToFloat) {
 }
 
 }  // namespace fist
+
+namespace fist {
+
+// With inverse_goal_dims, the inverse model reads only the target's leading coordinates: the
+// exported policy feeds it the same, and the rest of the target changes nothing.
+TEST(FistPolicy, InverseGoalDimsReadOnlyTheTargetsLeadingCoordinates) {
+  set_torch_threads(1);
+  seed_torch(3);
+  SkillModelConfig c = SkillModelConfig::maze(4, 2);
+  c.inverse_goal_dims = 2;
+  auto model = SkillModel(c);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const auto s = torch::randn({5, 4}), g = torch::randn({5, 4});
+  auto g_other = g.clone();
+  g_other.narrow(1, 2, 2).add_(7.0);
+  const auto q = model->inverse->forward(s, g), q_other = model->inverse->forward(s, g_other);
+  EXPECT_TRUE(torch::equal(q.mu, q_other.mu));
+  EXPECT_EQ(model->inverse->mlp->parameters().front().size(1), 4 + 2);
+
+  const FistNetworks nets = export_fist_networks(*model, nullptr);
+  EXPECT_EQ(nets.goal_dim, 2);
+  EXPECT_EQ(nets.inverse.input_dim(), 6);
+  FistPolicyOptions o;
+  o.distance = LookupDistance::Euclidean;
+  o.sample_z = false;
+  FistPolicy policy(nets, line_demos(), split_episodes(line_demos()), o);
+  FistPolicy other(nets, line_demos(), split_episodes(line_demos()), o);
+  const double obs[4] = {1, 0.5, -0.2, 0.3}, target[4] = {3, -1, 0, 0}, target_other[4] = {3, -1, 5, -5};
+  double a[2], b[2];
+  policy.act_batch_with_targets(1, obs, target, a);
+  other.act_batch_with_targets(1, obs, target_other, b);
+  EXPECT_EQ(a[0], b[0]);
+  EXPECT_EQ(a[1], b[1]);
+  // The decoder's action under the inverse model's mean for (s, first two target coordinates).
+  const auto st = torch::tensor({1.f, 0.5f, -0.2f, 0.3f}).view({1, 4}), gt = torch::tensor({3.f, -1.f, 0.f, 0.f}).view({1, 4});
+  const auto expected = model->decoder->forward(st, model->inverse->forward(st, gt).mu);
+  EXPECT_NEAR(a[0], expected[0][0].item<float>(), 1e-4);
+  EXPECT_NEAR(a[1], expected[0][1].item<float>(), 1e-4);
+
+  SkillModelConfig bad = SkillModelConfig::maze(4, 2);
+  bad.inverse_goal_dims = 5;
+  expect_error([&] { bad.validate(); }, {"inverse_goal_dims", "0..4"});
+}
+
+}  // namespace fist

@@ -39,7 +39,7 @@ float squared_norm(const float* v, int64_t n) {
 }  // namespace
 
 NearestStates::NearestStates(std::vector<float> states, int64_t state_dim, LookupDistance distance,
-                             DenseNetwork encoder, int64_t max_batch, const std::string& who)
+                             DenseNetwork encoder, int64_t max_batch, const std::string& who, int64_t euclidean_dims)
     : state_dim_(state_dim), max_batch_(max_batch), distance_(distance), encoder_(std::move(encoder)),
       states_(std::move(states)) {
   if (max_batch_ < 1) throw Error(who + ": max batch must be at least 1");
@@ -58,8 +58,13 @@ NearestStates::NearestStates(std::vector<float> states, int64_t state_dim, Looku
     encoder_.forward(states_.data(), size_, embedded_.data(), scratch.data());
   } else {
     encoder_ = DenseNetwork{};
-    embed_dim_ = state_dim_;
-    embedded_ = states_;
+    if (euclidean_dims < 0 || euclidean_dims > state_dim_)
+      throw Error(who + ": the Euclidean look-up's coordinates must number 0.." + std::to_string(state_dim_) +
+                  " (0: all), got " + std::to_string(euclidean_dims));
+    embed_dim_ = euclidean_dims > 0 ? euclidean_dims : state_dim_;
+    embedded_.resize(static_cast<size_t>(size_ * embed_dim_));
+    for (int64_t p = 0; p < size_; ++p)
+      std::copy(state(p), state(p) + embed_dim_, embedded_.data() + p * embed_dim_);
   }
   // Block-major copy of the look-up vectors for the scan; padding never wins (+inf norm).
   const int64_t blocks = (size_ + kBlock - 1) / kBlock;
@@ -87,7 +92,7 @@ void NearestStates::embed(int64_t n, const float* states, float* out) {
   if (distance_ == LookupDistance::Learned)
     encoder_.forward(states, n, out, scratch_.data());
   else
-    std::copy(states, states + n * state_dim_, out);
+    for (int64_t i = 0; i < n; ++i) std::copy(states + i * state_dim_, states + i * state_dim_ + embed_dim_, out + i * embed_dim_);
 }
 
 int64_t NearestStates::nearest_embedded(const float* query, float* squared) const {

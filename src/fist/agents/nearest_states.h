@@ -17,15 +17,17 @@ class NearestStates {
  public:
   // `states` is [P, state_dim] row-major. `encoder` is h(s) (needed for Learned; ignored for
   // Euclidean). Up to `max_batch` queries at once. `who` names the owner in error messages.
+  // `euclidean_dims` > 0 measures the Euclidean distance over the states' first that many
+  // coordinates only (a maze's x, y); 0 over all of them.
   NearestStates(std::vector<float> states, int64_t state_dim, LookupDistance distance, DenseNetwork encoder,
-                int64_t max_batch, const std::string& who);
+                int64_t max_batch, const std::string& who, int64_t euclidean_dims = 0);
 
   int64_t size() const { return size_; }
   int64_t state_dim() const { return state_dim_; }
   int64_t embed_dim() const { return embed_dim_; }
   LookupDistance distance() const { return distance_; }
   const float* state(int64_t index) const { return states_.data() + index * state_dim_; }
-  // The look-up vector of pooled state `index`: h(s), or s itself for Euclidean.
+  // The look-up vector of pooled state `index`: h(s), or s (its first euclidean_dims) for Euclidean.
   const float* embedding(int64_t index) const { return embedded_.data() + index * embed_dim_; }
   // Squared distance between pooled states `a` and `b` under the pool's distance.
   float squared_distance(int64_t a, int64_t b) const;

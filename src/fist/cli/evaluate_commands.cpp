@@ -35,6 +35,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("skills", "", "fine-tuned skill model (model.pt from fist train skills / fist finetune)")
       .option("distance-model", "", "distance model (model.pt from fist train distance); needed for --lookup learned")
       .option("lookup", "learned", "learned (||h(s) - h(s')||^2) or euclidean")
+      .option("lookup-dims", "0", "with --lookup euclidean: over the first K coordinates only (e.g. 2: a maze's x, y); 0: all")
       .option(kind, task.variants().front(), "the " + kind + " whose scene the evaluation runs in");
   for (const auto& o : task.scene_options()) args.option(o.name, "", o.help);
   args.option("starts", std::to_string(paper.eval_starts),
@@ -103,6 +104,9 @@ int evaluate_task(const Task& task, const Argv& argv) {
     if (lookup != "learned" && lookup != "euclidean")
       throw Error("--lookup must be learned or euclidean, got '" + lookup + "'");
     o.distance = lookup == "learned" ? LookupDistance::Learned : LookupDistance::Euclidean;
+    o.lookup_dims = args.integer("lookup-dims");
+    if (o.lookup_dims != 0 && o.distance != LookupDistance::Euclidean)
+      throw Error("--lookup-dims needs --lookup euclidean (got --lookup " + lookup + ")");
     auto model = load_skill_model(args.str("skills"));
     DistanceModel distance{nullptr};
     if (o.distance == LookupDistance::Learned) {

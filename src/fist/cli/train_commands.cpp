@@ -134,6 +134,8 @@ int train_skills_command(const Argv& argv) {
       .option("prior-loss", "", "detached_nll (the authors' code, default) or analytic_kl (the paper's KL)")
       .option("beta", "", "weight of KL(q(z | window) || N(0, I)) (preset's: maze 0.01, kitchen 5e-4)")
       .option("latent-dim", "", "Z, the skill dimension (default 10)")
+      .option("inverse-goal-dims", "", "the inverse model reads only the first K coordinates of s_t+H (e.g. 2: a "
+                                       "maze's x, y); default 0, the whole state (the paper)")
       .flag("state-prior", "also train the state-only skill prior p(z | s_t) (the SPiRL baseline)")
       .flag("no-inverse", "leave out the inverse skill model q(z | s_t, s_t+H)");
   if (!args.parse(argv)) return 0;
@@ -146,6 +148,7 @@ int train_skills_command(const Argv& argv) {
   if (args.given("prior-loss")) c.model.prior_loss = prior_loss_from_string(args.str("prior-loss"));
   if (args.given("beta")) c.model.beta = args.number("beta");
   if (args.given("latent-dim")) c.model.latent_dim = positive(args, "latent-dim");
+  if (args.given("inverse-goal-dims")) c.model.inverse_goal_dims = args.integer("inverse-goal-dims");
   if (args.is_set("state-prior")) c.model.with_state_prior = true;
   if (args.is_set("no-inverse")) c.model.with_inverse = false;
   c.validate();

@@ -85,6 +85,9 @@ void SkillModelConfig::validate() const {
   require(decoder_blocks >= 0 && inverse_blocks >= 0 && prior_blocks >= 0,
           "SkillModelConfig: block counts must be >= 0");
   require(beta >= 0.0, "SkillModelConfig: beta must be >= 0, got " + std::to_string(beta));
+  require(inverse_goal_dims >= 0 && inverse_goal_dims <= state_dim,
+          "SkillModelConfig: inverse_goal_dims must be in 0.." + std::to_string(state_dim) + " (the state's size), got " +
+              std::to_string(inverse_goal_dims));
   require(log_sigma_min < log_sigma_max, "SkillModelConfig: log_sigma_min must be below log_sigma_max");
   require(leaky_slope >= 0.0, "SkillModelConfig: leaky_slope must be >= 0");
 }
@@ -159,9 +162,10 @@ torch::Tensor SkillDecoderImpl::decode_window(const torch::Tensor& states, const
 // ---- inverse skill model and skill prior ----
 
 InverseSkillModelImpl::InverseSkillModelImpl(const SkillModelConfig& config)
-    : log_sigma_min_(config.log_sigma_min), log_sigma_max_(config.log_sigma_max) {
+    : log_sigma_min_(config.log_sigma_min), log_sigma_max_(config.log_sigma_max),
+      goal_dims_(config.inverse_goal_size()) {
   config.validate();
-  mlp = register_module("mlp", BlockMlp(mlp_config(2 * config.state_dim, config.inverse_hidden,
+  mlp = register_module("mlp", BlockMlp(mlp_config(config.state_dim + goal_dims_, config.inverse_hidden,
                                                    config.inverse_blocks, 2 * config.latent_dim,
                                                    config.leaky_slope)));
 }
@@ -169,7 +173,7 @@ InverseSkillModelImpl::InverseSkillModelImpl(const SkillModelConfig& config)
 DiagonalGaussian InverseSkillModelImpl::forward(const torch::Tensor& start, const torch::Tensor& goal) {
   require(start.dim() == 2 && goal.sizes() == start.sizes(),
           "InverseSkillModel: expected start and goal [N, S], got " + shape_of(start) + " and " + shape_of(goal));
-  return DiagonalGaussian::from_params(mlp->forward(torch::cat({start, goal}, 1)), log_sigma_min_,
+  return DiagonalGaussian::from_params(mlp->forward(torch::cat({start, goal.narrow(1, 0, goal_dims_)}, 1)), log_sigma_min_,
                                        log_sigma_max_);
 }
 

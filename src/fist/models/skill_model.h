@@ -41,6 +41,9 @@ struct SkillModelConfig {
   int64_t inverse_hidden = 128;
   int64_t inverse_blocks = 6;
   bool with_inverse = true;        // FIST's q_psi(z | s_t, s_t+H)
+  // Coordinates of s_t+H the inverse model sees: 0, the whole state (the paper); k, its first k
+  // (a maze's x, y), so the target says where to go and not the body's pose on arrival.
+  int64_t inverse_goal_dims = 0;
   bool with_state_prior = false;   // SPiRL's p(z | s_t)
   int64_t prior_hidden = 128;
   int64_t prior_blocks = 6;
@@ -56,6 +59,8 @@ struct SkillModelConfig {
   static SkillModelConfig maze(int64_t state_dim, int64_t action_dim);
   // The authors' Kitchen shapes (E 128, 5 decoder blocks, beta 5e-4).
   static SkillModelConfig kitchen(int64_t state_dim, int64_t action_dim);
+  // Coordinates of the look-ahead state the inverse model reads (inverse_goal_dims, or all).
+  int64_t inverse_goal_size() const { return inverse_goal_dims > 0 ? inverse_goal_dims : state_dim; }
   // Throws fist::Error naming the first setting out of range.
   void validate() const;
 };
@@ -110,6 +115,7 @@ class InverseSkillModelImpl : public torch::nn::Module {
 
  private:
   double log_sigma_min_, log_sigma_max_;
+  int64_t goal_dims_;  // coordinates of the goal state read
 };
 TORCH_MODULE(InverseSkillModel);
 

@@ -460,4 +460,11 @@ TEST(TrainingConfig, GradientClipIsWrittenOnlyWhenSet) {
                {"bad.json", "grad_clip_norm"});
 }
 
+TEST(TrainingConfig, InverseGoalDimsAreWrittenOnlyWhenSet) {
+  SkillTrainingConfig c;
+  EXPECT_EQ(to_json(c).find("inverse_goal_dims"), std::string::npos);
+  c.model.inverse_goal_dims = 2;
+  EXPECT_EQ(skill_training_config_from_json(to_json(c), "c.json").model.inverse_goal_dims, 2);
+}
+
 }  // namespace fist

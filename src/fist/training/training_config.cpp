@@ -151,6 +151,8 @@ Json skill_model_json(const SkillModelConfig& c) {
   j["inverse_hidden"] = c.inverse_hidden;
   j["inverse_blocks"] = c.inverse_blocks;
   j["with_inverse"] = c.with_inverse;
+  // Written only when set, so the keys of models that see the whole target stay as they were.
+  if (c.inverse_goal_dims > 0) j["inverse_goal_dims"] = c.inverse_goal_dims;
   j["with_state_prior"] = c.with_state_prior;
   j["prior_hidden"] = c.prior_hidden;
   j["prior_blocks"] = c.prior_blocks;
@@ -176,6 +178,7 @@ void read_skill_model(Reader& r, SkillModelConfig& c) {
   r.integer("inverse_hidden", c.inverse_hidden);
   r.integer("inverse_blocks", c.inverse_blocks);
   r.boolean("with_inverse", c.with_inverse);
+  r.integer("inverse_goal_dims", c.inverse_goal_dims);
   r.boolean("with_state_prior", c.with_state_prior);
   r.integer("prior_hidden", c.prior_hidden);
   r.integer("prior_blocks", c.prior_blocks);
