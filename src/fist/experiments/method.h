@@ -32,6 +32,10 @@ class MethodContext {
   virtual const Dataset& demos() const = 0;  // the demos
   virtual uint64_t base_seed() const = 0;    // the seed of the shared stages (data, demos, pretraining)
   virtual uint64_t seed() const = 0;         // this run's seed (fine-tuning, method training)
+  // What identifies the offline data and the demos (their settings, or a user file's hash): the
+  // parents of a method's own pretraining and fine-tuning stages.
+  virtual const std::string& data_key() const = 0;
+  virtual const std::string& demos_key() const = 0;
   // Skill model pretrained on the data (FIST's inverse model and SPiRL's prior beside each other),
   // and the same fine-tuned on the demos with this seed.
   virtual const TrainingResult& pretrained_skills() = 0;

@@ -60,6 +60,8 @@ class VariantContext final : public MethodContext {
   const Dataset& demos() const override { return demos_; }
   uint64_t base_seed() const override { return o_.seed; }
   uint64_t seed() const override { return seed_; }
+  const std::string& data_key() const override { return data_key_; }
+  const std::string& demos_key() const override { return demos_key_; }
 
   SkillTrainingConfig skill_pretraining_config() const override { return skills_; }
   SkillTrainingConfig skill_finetune_config() const override {

@@ -78,6 +78,31 @@ Method fist_from_anywhere_method() {
           }};
 }
 
+Method fist_position_targets_method(int64_t position_dims) {
+  return {"fist-position",
+          "FIST with position targets (beyond the paper): the inverse model and the look-up read only the position "
+          "(the first " + std::to_string(position_dims) + " coordinates) of the demo state H ahead",
+          [position_dims](MethodContext& c, int64_t max_batch) {
+            // Its own pretraining: the inverse model's input differs, the rest is FIST's.
+            SkillTrainingConfig pre = c.skill_pretraining_config();
+            pre.model.inverse_goal_dims = position_dims;
+            const TrainingResult p = c.stage("skill pretraining (position targets)", [&] {
+              return train_skills(c.data(), pre, c.stage_dir("skills", to_json(pre), c.data_key()));
+            });
+            SkillTrainingConfig tune = c.skill_finetune_config();
+            tune.model = pre.model;
+            const TrainingResult t = c.stage("skill fine-tuning (position targets)", [&] {
+              return train_skills(c.demos(), tune,
+                                  c.stage_dir("skills_finetuned", to_json(tune), p.model_path + "|" + c.demos_key()),
+                                  p.model_path);
+            });
+            FistPolicyOptions o = batch_options(c, max_batch);
+            o.distance = LookupDistance::Euclidean;
+            o.lookup_dims = position_dims;
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(t.model_path, "", c.demos(), o));
+          }};
+}
+
 Method fist_euclidean_method() {
   return fist_variant("fist-euclidean", "FIST with the Euclidean look-up instead of the learned distance",
                       [](FistPolicyOptions& o) { o.distance = LookupDistance::Euclidean; });

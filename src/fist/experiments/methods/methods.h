@@ -11,6 +11,8 @@ namespace fist {
 Method fist_method();              // fist.cpp: the paper's FIST
 Method fist_from_anywhere_method();  // fist.cpp: FIST plus a plan over the offline data to the demos
 Method fist_euclidean_method();    // fist.cpp: Euclidean look-up
+// fist.cpp: the inverse model and the look-up on the leading `position_dims` coordinates (a maze's x, y)
+Method fist_position_targets_method(int64_t position_dims);
 Method fist_no_finetune_method();  // fist.cpp: pretrained models only
 Method fist_no_pretrain_method();  // fist.cpp: trained on the demos only
 Method fist_reselect_method(int every);  // fist.cpp: z re-selected every k steps

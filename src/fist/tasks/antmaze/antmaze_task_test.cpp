@@ -11,6 +11,7 @@
 #include "fist/evaluation/rollout.h"
 #include "fist/experiments/reproduction.h"
 #include "fist/tasks/antmaze/ant_maze.h"
+#include "fist/training/skill_trainer.h"
 
 namespace fist {
 namespace {
@@ -67,6 +68,34 @@ TEST(AntMazeTask, RunsEveryStageEndToEnd) {
     const double* last = demos.observations.row(e.end - 1);
     EXPECT_LE(std::hypot(last[0] - target[0], last[1] - target[1]), 0.5);
   }
+  std::filesystem::remove_all(o.work_dir);
+}
+
+// AntMaze's own methods on the smoke budget: FIST (oracle) and FIST with position targets, whose
+// skills are pretrained and fine-tuned with an inverse model that reads only (x, y) of the target.
+TEST(AntMazeTask, OracleAndPositionTargetMethodsRunEndToEnd) {
+  const auto task = make_antmaze_task(tiny_config());
+  ReproductionOptions o = smoke_options(*task, "left", "antmaze_task_methods");
+  o.methods = {"fist-oracle", "fist-position"};
+  const VariantResult r = reproduce_variant(*task, o);
+  for (const char* m : {"fist-oracle", "fist-position"}) {
+    const MethodResult* result = r.find(m);
+    ASSERT_NE(result, nullptr) << m;
+    EXPECT_EQ(result->per_seed.front().at(0).episodes, 4) << m;
+    const double success = result->per_seed.front().at(0).metrics.at(1).mean;
+    EXPECT_TRUE(success >= 0.0 && success <= 1.0) << m;
+  }
+  int position_models = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(r.directory)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("skills", 0) != 0 || !std::filesystem::exists(entry.path() / "model.pt")) continue;
+    const auto model = load_skill_model((entry.path() / "model.pt").string());
+    if (model->config().inverse_goal_dims == 2) {
+      ++position_models;
+      EXPECT_EQ(model->inverse->mlp->parameters().front().size(1), 29 + 2) << name;
+    }
+  }
+  EXPECT_EQ(position_models, 2);  // pretrained and fine-tuned
   std::filesystem::remove_all(o.work_dir);
 }
 
