@@ -12,6 +12,7 @@
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
 #include "fist/common/rng.h"
+#include "fist/agents/target_fed_policy.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/experiments/methods/methods.h"
 #include "fist/experiments/stage_cache.h"
@@ -101,42 +102,10 @@ class AntControllerPolicy final : public BatchPolicy {
   int64_t max_batch_;
 };
 
-// FIST (oracle) on AntMaze: the inverse model's target is where the noiseless controller takes the
-// ant in H steps from the current state. The observation is the whole physical state (qpos, qvel),
-// so a scratch copy of the maze is set to it and stepped. It measures the skills apart from the
-// demo look-up: how well they walk when every target is one they can reach.
-class AntOracleTargetPolicy final : public BatchPolicy {
- public:
-  AntOracleTargetPolicy(std::unique_ptr<FistPolicy> skills, std::shared_ptr<const AntMazeModel> model,
-                        std::array<double, 2> target, int horizon)
-      : skills_(std::move(skills)), scratch_(model), navigator_(model->layout()), target_(target), horizon_(horizon),
-        targets_(static_cast<size_t>(skills_->max_batch() * kObservation)) {}
-  int64_t max_batch() const override { return skills_->max_batch(); }
-  void reset(int64_t slot, uint64_t seed) override { skills_->reset(slot, seed); }
-  void act_batch(int64_t n, const double* obs, double* actions) override {
-    double action[AntMaze::kActions];
-    for (int64_t b = 0; b < n; ++b) {
-      scratch_.reset_to(obs + b * kObservation);
-      for (int h = 0; h < horizon_; ++h) {
-        scratch_.observation(targets_.data() + b * kObservation);
-        navigator_.act(targets_.data() + b * kObservation, target_, action);
-        scratch_.step(action);
-      }
-      scratch_.observation(targets_.data() + b * kObservation);
-    }
-    skills_->act_batch_with_targets(n, obs, targets_.data(), actions);
-  }
-
- private:
-  static constexpr int kObservation = AntMaze::kQpos + AntMaze::kQvel;
-  std::unique_ptr<FistPolicy> skills_;
-  AntMaze scratch_;
-  AntNavigator navigator_;
-  std::array<double, 2> target_;
-  int horizon_;
-  std::vector<double> targets_;
-};
-
+// FIST (oracle) on AntMaze: the target is where the noiseless controller takes the ant in H steps
+// from the current state. The observation is the whole physical state (qpos, qvel), so a scratch
+// copy of the maze is set to it and stepped. It measures the skills apart from the demo look-up:
+// how well they walk when every target is one they can reach.
 Method ant_oracle_method(const AntMazeTaskConfig& config) {
   return {"fist-oracle",
           "FIST (oracle): the fine-tuned skills with the target where the noiseless controller is H steps ahead",
@@ -145,10 +114,21 @@ Method ant_oracle_method(const AntMazeTaskConfig& config) {
             o.max_batch = max_batch;
             o.distance = LookupDistance::Euclidean;  // the look-up is unused; no distance model needed
             auto skills = make_skill_policy(c.finetuned_skills().model_path, "", c.demos(), o);
-            const MazeCell t = find_maze_task_region(config.name, config.regions, c.variant()).target;
-            return std::unique_ptr<BatchPolicy>(std::make_unique<AntOracleTargetPolicy>(
-                std::move(skills), std::make_shared<const AntMazeModel>(config.maze), AntMazeGrid::centre(t),
-                static_cast<int>(o.horizon)));
+            const auto goal = AntMazeGrid::centre(find_maze_task_region(config.name, config.regions, c.variant()).target);
+            auto scratch = std::make_shared<AntMaze>(std::make_shared<const AntMazeModel>(config.maze));
+            auto navigator = std::make_shared<const AntNavigator>(config.maze);
+            const int horizon = static_cast<int>(o.horizon);
+            return std::unique_ptr<BatchPolicy>(std::make_unique<TargetFedPolicy>(
+                std::move(skills), [scratch, navigator, goal, horizon](const double* observation, double* out) {
+                  double action[AntMaze::kActions];
+                  scratch->reset_to(observation);
+                  for (int h = 0; h < horizon; ++h) {
+                    scratch->observation(out);
+                    navigator->act(out, goal, action);
+                    scratch->step(action);
+                  }
+                  scratch->observation(out);
+                }));
           }};
 }
 

@@ -2,11 +2,12 @@
 // ablation) and FIST with skills from far noisier offline data (the paper's limitation study).
 #include <filesystem>
 
+#include "fist/agents/target_fed_policy.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/experiments/methods/methods.h"
 #include "fist/experiments/task.h"
-#include "fist/tasks/pointmaze/oracle_target_policy.h"
 #include "fist/tasks/pointmaze/pointmaze_task.h"
+#include "fist/tasks/pointmaze/waypoint_controller.h"
 #include "fist/training/skill_trainer.h"
 
 namespace fist {
@@ -19,9 +20,13 @@ Method fist_oracle_method(const PointMazeTaskConfig& task) {
             o.distance = LookupDistance::Euclidean;  // the look-up is unused; no distance model needed
             auto skills = make_skill_policy(c.finetuned_skills().model_path, "", c.demos(), o);
             const MazeCell t = find_region(task, c.variant()).target;
-            return std::unique_ptr<BatchPolicy>(std::make_unique<OracleTargetPolicy>(
-                std::move(skills), task.maze, std::array<double, 2>{double(t.row), double(t.col)},
-                static_cast<int>(o.horizon)));
+            auto oracle = std::make_shared<OracleLookahead>(task.maze);
+            const WaypointController::Vec2 target{double(t.row), double(t.col)};
+            const int horizon = static_cast<int>(o.horizon);
+            return std::unique_ptr<BatchPolicy>(std::make_unique<TargetFedPolicy>(
+                std::move(skills), [oracle, target, horizon](const double* observation, double* out) {
+                  oracle->predict(observation, target, horizon, out);
+                }));
           }};
 }
 
