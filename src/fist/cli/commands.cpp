@@ -31,9 +31,8 @@ static int version_command(const Argv&) {
   return 0;
 }
 
-int run(int argc, char** argv) {
-  const Argv args(argv + 1, argv + argc);
-  const std::vector<Subcommand> top = {
+int run_command(const Argv& args) {
+  static const std::vector<Subcommand> top = {
       {"maze", "PointMaze: layouts, offline data, demonstrations, pictures", maze_command},
       {"antmaze", "AntMaze: the goal-reaching controller, offline data and demonstrations", antmaze_command},
       {"kitchen", "Kitchen: the scripted expert, its data and demonstrations", kitchen_command},
@@ -45,8 +44,12 @@ int run(int argc, char** argv) {
       {"report", "the results page of a reproduction (markdown and a bar chart)", report_command},
       {"version", "print the version", version_command},
   };
+  return dispatch("fist", top, args);
+}
+
+int run(int argc, char** argv) {
   try {
-    return dispatch("fist", top, args);
+    return run_command(Argv(argv + 1, argv + argc));
   } catch (const Error& e) {
     std::fprintf(stderr, "fist: error: %s\n", e.what());
     return 1;

@@ -21,6 +21,9 @@ int report_command(const Argv& argv);
 
 // Runs `fist argv...`; returns the process exit code. Errors are printed, never thrown.
 int run(int argc, char** argv);
+// Runs the command `args` (argv without the program name) and returns its exit code; fist::Error
+// propagates (the Python module turns it into an exception).
+int run_command(const Argv& args);
 
 // Dispatches `argv[0]` among `subcommands` (name, summary, handler); prints a listing on --help.
 struct Subcommand {

@@ -61,6 +61,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
               "skills (the median distance of data states H apart); 0 follows the plan everywhere it reaches")
       .option("plan-lookup", "progress", "with --plan-data, near the demos: progress (the demo state within a skill "
               "closest to its demo's end) or nearest (FIST's own look-up)")
+      .option("trajectories", "", "also write the episodes (observations and actions) to this HDF5 file in D4RL's layout")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
       .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
@@ -163,6 +164,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
   progress.finish();
   const std::string dir = args.str("out");
   write_rollouts(ev, metrics, dir + "/eval.json", dir + "/eval.csv");
+  if (!args.str("trajectories").empty()) write_d4rl(args.str("trajectories"), rollouts_dataset(ev));
   // The picture names the scene: the variant, or the scene options that replace parts of it.
   std::string where = scene_options.empty() ? args.str(kind) : std::string();
   for (const auto& [name, value] : scene_options)

@@ -73,6 +73,7 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
       throw Error("evaluation: a start state has " + std::to_string(s.size()) + " values, the environment takes " +
                   std::to_string(envs.front()->start_size()));
   result.observation_size = S;
+  result.action_size = A;
   const size_t M = metrics.size();
   std::vector<int> episode_of(static_cast<size_t>(slots), -1), steps(static_cast<size_t>(slots), 0);
   std::vector<double> obs(static_cast<size_t>(slots * S)), actions(static_cast<size_t>(slots * A));
@@ -116,13 +117,19 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
       const int e = episode_of[sb];
       if (e < 0) continue;
       Environment& env = *envs[sb];
-      env.step(&actions[sb * static_cast<size_t>(A)]);
+      const double* a = &actions[sb * static_cast<size_t>(A)];
+      if (config.record_observations) {
+        auto& recorded = result.episodes[static_cast<size_t>(e)].actions;
+        recorded.insert(recorded.end(), a, a + A);
+      }
+      env.step(a);
       int& t = steps[sb];
       ++t;
       double* o = &obs[sb * static_cast<size_t>(S)];
       env.observation(o);
       record(result.episodes[static_cast<size_t>(e)], o);
       const bool done = scorers[sb]->after_step(env, o, t);
+      result.episodes[static_cast<size_t>(e)].task_done = done;
       ended[sb] = done || t >= config.max_steps;
     }
     } catch (...) {
@@ -206,6 +213,37 @@ void write_per_start_csv(const Rollouts& rollouts, const std::vector<MetricSpec>
     csv << '\n';
   }
   write_text_atomically(path, csv.str());
+}
+
+Dataset rollouts_dataset(const Rollouts& rollouts) {
+  const int64_t S = rollouts.observation_size, A = rollouts.action_size;
+  int64_t rows = 0;
+  for (const auto& e : rollouts.episodes) {
+    if (static_cast<int64_t>(e.actions.size()) != e.steps * A ||
+        static_cast<int64_t>(e.observations.size()) != (e.steps + 1) * S)
+      throw Error("rollouts: episodes were not recorded (RolloutConfig::record_observations)");
+    rows += e.steps;
+  }
+  Dataset d;
+  d.precision = Precision::Float64;
+  d.observations = Array2D(rows, S);
+  d.actions = Array2D(rows, A);
+  d.rewards.assign(static_cast<size_t>(rows), 0.0);
+  d.terminals.assign(static_cast<size_t>(rows), 0);
+  d.timeouts.assign(static_cast<size_t>(rows), 0);
+  Array2D& start = d.infos["start"] = Array2D(rows, 1);
+  Array2D& run = d.infos["run"] = Array2D(rows, 1);
+  int64_t r = 0;
+  for (const auto& e : rollouts.episodes) {
+    for (int64_t t = 0; t < e.steps; ++t, ++r) {
+      std::copy_n(e.observations.begin() + t * S, S, d.observations.row(r));
+      std::copy_n(e.actions.begin() + t * A, A, d.actions.row(r));
+      start.at(r, 0) = e.start;
+      run.at(r, 0) = e.run;
+    }
+    if (e.steps > 0) (e.task_done ? d.terminals : d.timeouts)[static_cast<size_t>(r - 1)] = 1;
+  }
+  return d;
 }
 
 void write_rollouts(const Rollouts& ev, const std::vector<MetricSpec>& metrics, const std::string& json_path,

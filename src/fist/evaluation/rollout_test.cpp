@@ -136,3 +136,51 @@ TEST(Rollout, RefusesStartsOfTheWrongSize) {
 }
 
 }  // namespace fist
+
+namespace fist {
+
+TEST(Rollout, RecordedEpisodesBecomeADatasetEndingAsTheyEnded) {
+  const EvaluationScene scene = left_scene();
+  RolloutConfig c;
+  c.runs = 2;
+  c.max_steps = 150;  // some starts are reached within it, others are cut
+  OraclePolicy oracle(MazeLayout::builtin("large"), {3.0, 10.0}, 12);
+  const auto r = run_rollouts(scene.environment, scene.scorer, kLengthAndSuccess, oracle,
+                              scene.starts("random", Dataset(), 6, 1), c);
+  const Dataset d = rollouts_dataset(r);
+  d.validate("rollouts");
+  const auto episodes = split_episodes(d);
+  ASSERT_EQ(episodes.size(), r.episodes.size());
+  int reached = 0, cut = 0;
+  for (size_t k = 0; k < episodes.size(); ++k) {
+    const EpisodeRecord& e = r.episodes[k];
+    ASSERT_EQ(episodes[k].length(), e.steps);
+    const int64_t last = episodes[k].end - 1;
+    EXPECT_EQ(d.terminals[static_cast<size_t>(last)], e.metrics[1] == 1.0 ? 1 : 0);
+    EXPECT_EQ(d.timeouts[static_cast<size_t>(last)], e.metrics[1] == 1.0 ? 0 : 1);
+    (e.metrics[1] == 1.0 ? reached : cut)++;
+    EXPECT_EQ(d.infos.at("start").at(last, 0), e.start);
+    EXPECT_EQ(d.infos.at("run").at(last, 0), e.run);
+    // Row t: observation t and the action taken in it, exactly as recorded.
+    for (int t = 0; t < e.steps; ++t) {
+      for (int j = 0; j < 4; ++j) EXPECT_EQ(d.observations.at(episodes[k].begin + t, j), e.observations[4 * t + j]);
+      for (int j = 0; j < 2; ++j) EXPECT_EQ(d.actions.at(episodes[k].begin + t, j), e.actions[2 * t + j]);
+    }
+  }
+  EXPECT_GT(reached, 0);
+  EXPECT_GT(cut, 0);
+}
+
+TEST(Rollout, UnrecordedEpisodesAreNoDataset) {
+  const EvaluationScene scene = left_scene();
+  RolloutConfig c;
+  c.runs = 1;
+  c.max_steps = 5;
+  c.record_observations = false;
+  OraclePolicy oracle(MazeLayout::builtin("large"), {3.0, 10.0}, 1);
+  const auto r = run_rollouts(scene.environment, scene.scorer, kLengthAndSuccess, oracle,
+                              scene.starts("random", Dataset(), 1, 0), c);
+  EXPECT_THROW(rollouts_dataset(r), Error);
+}
+
+}  // namespace fist

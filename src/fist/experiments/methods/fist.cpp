@@ -1,6 +1,7 @@
 // FIST and its ablations (paper Table 4; section 4.3; appendix C).
 #include "fist/agents/export_networks.h"
 #include "fist/agents/from_anywhere_policy.h"
+#include "fist/agents/load_networks.h"
 #include "fist/experiments/methods/methods.h"
 #include "fist/experiments/task.h"
 #include "fist/training/distance_trainer.h"
@@ -10,11 +11,8 @@ namespace fist {
 
 std::unique_ptr<FistPolicy> make_skill_policy(const std::string& skills_path, const std::string& distance_path,
                                               const Dataset& demos, FistPolicyOptions options) {
-  auto model = load_skill_model(skills_path);
-  DistanceModel distance{nullptr};
-  if (!distance_path.empty()) distance = load_distance_model(distance_path);
-  return std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
-                                      split_episodes(demos), options);
+  return std::make_unique<FistPolicy>(load_fist_networks(skills_path, distance_path), demos, split_episodes(demos),
+                                      options);
 }
 
 namespace {
