@@ -11,6 +11,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(FIST_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FIST_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(FIST_BUILD_PYTHON "Build the Python module (pybind11 and NumPy, into build/python)" ON)
+if(FIST_BUILD_PYTHON)
+  # The layers' static libraries are linked into the module, a shared object.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_package(Torch REQUIRED)
 find_package(mujoco REQUIRED)
@@ -78,6 +83,13 @@ function(fist_torch_pch target)
   endforeach()
   if(any AND NOT target STREQUAL "fist_models")
     target_precompile_headers(${target} REUSE_FROM fist_models)
+    # The header was compiled as position-independent library code; an executable that reuses it
+    # must compile the same way (-fPIC, not -fPIE), or GCC rejects the header.
+    get_target_property(type ${target} TYPE)
+    if(CMAKE_POSITION_INDEPENDENT_CODE AND type STREQUAL "EXECUTABLE")
+      set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+      target_compile_options(${target} PRIVATE -fPIC)
+    endif()
   endif()
 endfunction()
 
@@ -115,6 +127,8 @@ fist_layer(evaluation DEPS fist_envs fist_agents PkgConfig::CAIRO)
 fist_layer(experiments DEPS fist_evaluation)
 fist_layer(tasks DEPS fist_experiments mujoco::mujoco PkgConfig::CAIRO PkgConfig::OSMESA)
 fist_layer(cli DEPS fist_tasks)
+# The Python module is the layer above the command line (its sources are built as the module).
+set(FIST_PYTHON_DIR ${CMAKE_SOURCE_DIR}/src/fist/python)
 
 add_executable(fist src/fist/cli/main.cpp)
 target_link_libraries(fist PRIVATE fist_cli)
@@ -138,5 +152,27 @@ if(FIST_BUILD_BENCHMARKS)
     add_executable(fist_bench ${FIST_BENCH_SOURCES})
     target_link_libraries(fist_bench PRIVATE fist_cli)
     fist_torch_pch(fist_bench)
+  endif()
+endif()
+
+if(FIST_BUILD_PYTHON)
+  # Debian's interpreter, which has NumPy (and PyTorch for the model-format tests), unless given.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
+  find_package(pybind11 2.6 CONFIG REQUIRED)
+  file(GLOB FIST_PYTHON_SOURCES CONFIGURE_DEPENDS src/fist/python/*.cpp)
+  pybind11_add_module(fist_python MODULE ${FIST_PYTHON_SOURCES})
+  set_target_properties(fist_python PROPERTIES OUTPUT_NAME fist LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+  target_compile_options(fist_python PRIVATE -Wall -Wextra)
+  target_link_libraries(fist_python PRIVATE fist_cli)
+  add_dependencies(fist_python fist_check_layers)
+  if(FIST_BUILD_TESTS)
+    # The Python tests (pytest), beside the bindings they test.
+    add_test(NAME python_module
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${FIST_PYTHON_DIR})
+    set_tests_properties(python_module PROPERTIES TIMEOUT 600
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;FIST_EXECUTABLE=$<TARGET_FILE:fist>;FIST_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   endif()
 endif()

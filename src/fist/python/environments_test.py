@@ -1,0 +1,113 @@
+"""fist.make_env: every task's environment with Gymnasium's reset/step convention."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+import fist
+
+
+def test_every_task_is_listed():
+    assert {"pointmaze", "antmaze", "kitchen"} <= set(fist.tasks())
+    assert "left" in fist.variants("pointmaze")
+
+
+def test_reset_gives_the_start_fist_evaluate_draws_for_the_seed(tmp_path, pointmaze, run_fist):
+    run_fist("evaluate", "pointmaze", "--oracle", "--demos", pointmaze["demos"], "--starts", 1, "--runs", 1,
+             "--seed", 7, "--max-steps", 5, "--out", tmp_path, "--quiet")
+    start = json.loads((tmp_path / "eval.json").read_text())["start_states"][0]
+    env = fist.make_env("pointmaze", "left")
+    obs, info = env.reset(seed=7)
+    assert info["start"].tolist() == start
+    assert obs.dtype == np.float64 and obs.shape == (4,)
+    assert obs[:2].tolist() == start[:2]
+
+
+def test_an_episode_stepped_from_python_equals_the_one_fist_steps(tmp_path, pointmaze, run_fist):
+    # The waypoint oracle's episode as `fist evaluate` records it, replayed action by action.
+    run_fist("evaluate", "pointmaze", "--oracle", "--demos", pointmaze["demos"], "--starts", 1, "--runs", 1,
+             "--seed", 3, "--out", tmp_path, "--quiet", "--trajectories", tmp_path / "episode.h5")
+    episode = fist.read_dataset(tmp_path / "episode.h5")
+    assert episode["terminals"][-1], "the oracle should reach the goal"
+    env = fist.make_env("pointmaze", "left")
+    obs, _ = env.reset(seed=3)
+    rewards = []
+    for t, action in enumerate(episode["actions"]):
+        assert obs.tobytes() == episode["observations"][t].tobytes(), f"step {t}"
+        obs, reward, terminated, truncated, info = env.step(action)
+        rewards.append(reward)
+        assert not truncated
+        assert terminated == (t == len(episode["actions"]) - 1)
+    assert rewards[-1] == 1.0 and sum(rewards) == 1.0
+    assert info["metrics"]["success"] == 1.0 and info["steps"] == len(rewards)
+    with pytest.raises(ValueError, match="episode has ended"):
+        env.step(np.zeros(2))
+
+
+def test_episodes_are_truncated_at_the_cap():
+    env = fist.make_env("pointmaze", max_episode_steps=3)
+    env.reset(seed=0)
+    flags = [env.step(np.zeros(2))[2:4] for _ in range(3)]
+    assert flags == [(False, False), (False, False), (False, True)]
+
+
+def test_reset_without_a_seed_goes_on_with_the_seeds_sequence():
+    a, b = fist.make_env("pointmaze"), fist.make_env("pointmaze")
+    starts_a = [a.reset(seed=5)[1]["start"].tolist()] + [a.reset()[1]["start"].tolist() for _ in range(2)]
+    starts_b = [b.reset(seed=5)[1]["start"].tolist()] + [b.reset()[1]["start"].tolist() for _ in range(2)]
+    assert starts_a == starts_b and starts_a[0] != starts_a[1]
+
+
+def test_a_given_start_and_a_saved_state():
+    env = fist.make_env("pointmaze")
+    obs, _ = env.reset(options={"start": [1.0, 1.0, 0.0, 0.0]})
+    assert obs.tolist() == [1.0, 1.0, 0.0, 0.0]
+    env.step([1.0, 0.0])
+    saved = env.state()
+    after = env.step([0.0, 1.0])[0]
+    env.set_state(saved)
+    assert env.step([0.0, 1.0])[0].tobytes() == after.tobytes()
+
+
+def test_antmaze_steps():
+    env = fist.make_env("antmaze", "left")
+    obs, _ = env.reset(seed=1)
+    assert (env.observation_size, env.action_size) == (29, 8) and obs.shape == (29,)
+    obs, reward, terminated, truncated, info = env.step(np.zeros(8))
+    assert obs.shape == (29,) and reward == 0.0 and not terminated and set(info["metrics"]) >= {"success", "fell"}
+
+
+def test_the_kitchen_steps():
+    if not os.environ.get("FIST_KITCHEN_MODEL_DIR"):
+        pytest.skip("the D4RL kitchen model was not found: set FIST_KITCHEN_MODEL_DIR to a folder in D4RL's "
+                    "d4rl/kitchen/ layout")
+    env = fist.make_env("kitchen")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (60,) and env.action_size == 9 and env.reward_metric == "subtasks"
+    assert env.step(np.zeros(9))[1] == 0.0
+
+
+def test_a_wrong_action_shape_names_it():
+    env = fist.make_env("pointmaze")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"step: action: expected shape \(2,\), got \(3,\)"):
+        env.step(np.zeros(3))
+    with pytest.raises(ValueError, match=r"action\[1\] is nan"):
+        env.step([0.0, float("nan")])
+    with pytest.raises(ValueError, match=r"options\['start'\]: expected shape \(4,\)"):
+        env.reset(options={"start": [1.0]})
+
+
+def test_stepping_before_reset_is_an_error():
+    with pytest.raises(ValueError, match="call reset"):
+        fist.make_env("pointmaze").step(np.zeros(2))
+
+
+def test_unknown_tasks_variants_and_settings_are_named():
+    with pytest.raises(fist.Error, match="pointmaze"):
+        fist.make_env("nosuchtask")
+    with pytest.raises(fist.Error, match="'middle'"):
+        fist.make_env("pointmaze", "middle")
+    with pytest.raises(ValueError, match="unknown setting 'layuot'.*layout"):
+        fist.make_env("pointmaze", layuot="large")

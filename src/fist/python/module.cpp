@@ -1,0 +1,20 @@
+// The `fist` Python module: the library's datasets, environments, policies and commands from
+// Python (docs/python.md).
+#include <pybind11/pybind11.h>
+
+#include "fist/python/bindings.h"
+
+PYBIND11_MODULE(fist, m) {
+  m.doc() =
+      "fist: hierarchical few-shot imitation with skill transition models (FIST), from Python.\n\n"
+      "Datasets as dicts of NumPy arrays (read_dataset, write_dataset, split_episodes), environments of\n"
+      "every task with Gymnasium's reset/step convention (make_env), the trained FIST policy (Policy),\n"
+      "the exported networks (SkillNetworks), and the command line's training, fine-tuning, evaluation\n"
+      "and reproduction as functions (train_skills, train_distance, finetune, evaluate, reproduce, command).";
+  fist::python::bind_errors(m);
+  fist::python::bind_datasets(m);
+  fist::python::bind_environments(m);
+  fist::python::bind_networks(m);
+  fist::python::bind_policy(m);
+  fist::python::bind_commands(m);
+}
