@@ -172,7 +172,11 @@ if(FIST_BUILD_PYTHON)
     # The Python tests (pytest), beside the bindings they test.
     add_test(NAME python_module
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${FIST_PYTHON_DIR})
-    set_tests_properties(python_module PROPERTIES TIMEOUT 600
+    # Data-parallel training, several `fist` processes on loopback.
+    add_test(NAME data_parallel_training
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/training)
+    # COST: the longest tests start first, so that they do not finish a parallel run alone.
+    set_tests_properties(python_module data_parallel_training PROPERTIES TIMEOUT 600 COST 1000
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;FIST_EXECUTABLE=$<TARGET_FILE:fist>;FIST_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   endif()
 endif()

@@ -13,6 +13,7 @@ packages=(
   libosmesa6-dev        # offscreen OpenGL in software, for MuJoCo's renderer without a display (Kitchen frames)
   nlohmann-json3-dev    # JSON configs and results
   libgtest-dev libbenchmark-dev
+  libgloo-dev           # the headers of libtorch's Gloo process group (data-parallel training)
   python3-dev pybind11-dev python3-numpy  # the Python module
   python3-pytest python3-torch            # its tests (PyTorch reads our model files)
 )

@@ -32,10 +32,17 @@ torch::Tensor BlockMlpImpl::forward(const torch::Tensor& x) {
   auto h = input_->forward(x);
   torch::leaky_relu_(h, slope);
   for (size_t b = 0; b < block_linears_.size(); ++b) {
-    h = block_norms_[b]->forward(block_linears_[b]->forward(h));
+    h = block_linears_[b]->forward(h);
+    h = group_ && is_training() ? global_batch_norm(h, *block_norms_[b], *group_) : block_norms_[b]->forward(h);
     torch::leaky_relu_(h, slope);
   }
   return output_->forward(h);
+}
+
+void use_global_batch_statistics(torch::nn::Module& root, const std::shared_ptr<CrossProcess>& group) {
+  if (auto* mlp = root.as<BlockMlpImpl>()) mlp->use_global_batch_statistics(group);
+  for (const auto& child : root.modules(/*include_self=*/false))
+    if (auto* mlp = child->as<BlockMlpImpl>()) mlp->use_global_batch_statistics(group);
 }
 
 }  // namespace fist

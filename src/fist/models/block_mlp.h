@@ -6,6 +6,10 @@
 // The block linears have no bias because the BatchNorm that follows would cancel it.
 #include <torch/torch.h>
 
+#include <memory>
+
+#include "fist/models/cross_process.h"
+
 namespace fist {
 
 struct BlockMlpConfig {
@@ -23,14 +27,21 @@ class BlockMlpImpl : public torch::nn::Module {
   // required there) and running statistics in eval mode.
   torch::Tensor forward(const torch::Tensor& x);
   const BlockMlpConfig& config() const { return config_; }
+  // With a group, training-mode BatchNorm uses the statistics of every process's rows (data-parallel
+  // training); null (the default) uses this process's rows.
+  void use_global_batch_statistics(std::shared_ptr<CrossProcess> group) { group_ = std::move(group); }
 
  private:
   BlockMlpConfig config_;
+  std::shared_ptr<CrossProcess> group_;
   torch::nn::Linear input_{nullptr};
   std::vector<torch::nn::Linear> block_linears_;
   std::vector<torch::nn::BatchNorm1d> block_norms_;
   torch::nn::Linear output_{nullptr};
 };
 TORCH_MODULE(BlockMlp);
+
+// Gives every BlockMlp under `root` (itself included) the group (BlockMlpImpl::use_global_batch_statistics).
+void use_global_batch_statistics(torch::nn::Module& root, const std::shared_ptr<CrossProcess>& group);
 
 }  // namespace fist

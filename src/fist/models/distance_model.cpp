@@ -43,7 +43,11 @@ torch::Tensor DistanceModelImpl::embed(const torch::Tensor& states) {
 }
 
 torch::Tensor DistanceModelImpl::logits(const torch::Tensor& anchors, const torch::Tensor& positives) {
-  const auto scores = embed(anchors).mm(bilinear).mm(embed(positives).t());
+  return logits_of_embeddings(embed(anchors), embed(positives));
+}
+
+torch::Tensor DistanceModelImpl::logits_of_embeddings(const torch::Tensor& anchors, const torch::Tensor& positives) {
+  const auto scores = anchors.mm(bilinear).mm(positives.t());
   // Subtracting the (constant) row max keeps exp() in range; it does not change the loss.
   return scores - std::get<0>(scores.max(1, /*keepdim=*/true)).detach();
 }

@@ -28,6 +28,9 @@ class DistanceModelImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& states) { return embed(states); }
   // logits_ij = h(a_i)^T W h(p_j) - max_j(...): [B, B].
   torch::Tensor logits(const torch::Tensor& anchors, const torch::Tensor& positives);
+  // The same from embedded anchors [B, E] and embedded positives [P, E]: [B, P] (data-parallel
+  // training scores its anchors against every process's positives).
+  torch::Tensor logits_of_embeddings(const torch::Tensor& anchors, const torch::Tensor& positives);
   // InfoNCE: cross-entropy of each row's logits with label i (the other rows' positives are the
   // negatives), mean over rows.
   torch::Tensor infonce_loss(const DistanceBatch& batch);

@@ -221,12 +221,23 @@ SkillForward SkillModelImpl::forward(const SkillBatch& batch) {
               shape_of(batch.actions));
   SkillForward out;
   out.posterior = encoder->forward(batch.states, batch.actions);
-  out.z = out.posterior.rsample();
+  if (group_) {
+    const int64_t rows = out.posterior.mu.size(0), rank = group_->rank();
+    const auto noise = torch::randn({rows * group_->world_size(), out.posterior.mu.size(1)}, out.posterior.mu.options());
+    out.z = out.posterior.rsample(noise.slice(0, rank * rows, (rank + 1) * rows));
+  } else {
+    out.z = out.posterior.rsample();
+  }
   out.reconstruction = decoder->decode_window(batch.states.narrow(1, 0, horizon), out.z);
   const auto first = batch.states.select(1, 0);
   if (inverse) out.inverse = inverse->forward(first, batch.states.select(1, horizon));
   if (state_prior) out.state_prior = state_prior->forward(first);
   return out;
+}
+
+void SkillModelImpl::use_global_batch(const std::shared_ptr<CrossProcess>& group, bool statistics) {
+  group_ = group;
+  use_global_batch_statistics(*this, statistics ? group : nullptr);
 }
 
 SkillLosses SkillModelImpl::loss(const SkillBatch& batch) { return loss(batch, forward(batch)); }

@@ -160,6 +160,10 @@ class SkillModelImpl : public torch::nn::Module {
   SkillLosses loss(const SkillBatch& batch);
   SkillLosses loss(const SkillBatch& batch, const SkillForward& out) const;
   const SkillModelConfig& config() const { return config_; }
+  // Data-parallel training: the posterior sample's noise is the global batch's (this process's rows
+  // of noise drawn for every process's rows, so the torch generator moves as one process's with the
+  // global batch would), and with `statistics` so are BatchNorm's. Null: this process alone.
+  void use_global_batch(const std::shared_ptr<CrossProcess>& group, bool statistics = true);
 
   SkillEncoder encoder{nullptr};
   SkillDecoder decoder{nullptr};
@@ -168,6 +172,7 @@ class SkillModelImpl : public torch::nn::Module {
 
  private:
   SkillModelConfig config_;
+  std::shared_ptr<CrossProcess> group_;
 };
 TORCH_MODULE(SkillModel);
 

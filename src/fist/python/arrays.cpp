@@ -14,6 +14,8 @@ void bind_errors(py::module_& m) {
   py::register_exception<Error>(m, "Error", PyExc_ValueError);
 }
 
+std::string path_text(py::handle path) { return py::str(py::module_::import("os").attr("fspath")(path)); }
+
 std::string shape_text(const std::vector<int64_t>& shape, const std::string& any) {
   std::ostringstream s;
   s << '(';

@@ -41,6 +41,9 @@ Dataset dataset_from_dict(const py::dict& arrays, const std::string& what);
 // A Dataset as that dict: observations, actions and rewards in the dataset's precision, flags as
 // bool, each infos/<name> as (N, C) in the precision the file stores it in.
 py::dict dataset_to_dict(const Dataset& data);
+// A path given as str or os.PathLike (os.fspath), as text.
+std::string path_text(py::handle path);
+
 // A dataset given as a path (read from the file) or as a dict of arrays.
 Dataset dataset_argument(py::handle value, const std::string& name);
 

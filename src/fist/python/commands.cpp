@@ -31,7 +31,7 @@ int run_argv(const cli::Argv& argv) {
 
 std::string setting_text(const py::handle& value) {
   if (py::isinstance<py::str>(value)) return value.cast<std::string>();
-  if (py::hasattr(value, "__fspath__")) return py::str(py::module_::import("os").attr("fspath")(value));
+  if (py::hasattr(value, "__fspath__")) return path_text(value);
   if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
     std::string joined;
     for (const auto& item : value) joined += (joined.empty() ? "" : ",") + setting_text(item);

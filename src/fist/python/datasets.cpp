@@ -135,7 +135,7 @@ py::dict dataset_to_dict(const Dataset& data) {
 Dataset dataset_argument(py::handle value, const std::string& name) {
   if (py::isinstance<py::dict>(value)) return dataset_from_dict(value.cast<py::dict>(), name);
   if (py::isinstance<py::str>(value) || py::hasattr(value, "__fspath__")) {
-    const std::string path = py::str(py::module_::import("os").attr("fspath")(value));
+    const std::string path = path_text(value);
     py::gil_scoped_release release;
     return read_dataset(path);
   }
@@ -147,7 +147,7 @@ void bind_datasets(py::module_& m) {
   m.def(
       "read_dataset",
       [](const py::object& path, bool load_infos) {
-        const std::string p = py::str(py::module_::import("os").attr("fspath")(path));
+        const std::string p = path_text(path);
         Dataset d;
         {
           py::gil_scoped_release release;
@@ -165,7 +165,7 @@ void bind_datasets(py::module_& m) {
   m.def(
       "write_dataset",
       [](const py::object& path, const py::dict& data, bool gzip, int gzip_level) {
-        const std::string p = py::str(py::module_::import("os").attr("fspath")(path));
+        const std::string p = path_text(path);
         const Dataset d = dataset_from_dict(data, p);
         py::gil_scoped_release release;
         WriteOptions o;

@@ -38,7 +38,7 @@ class TaskEnvironment {
                               "' (scene settings of " + task_->title() + ": " + (known.empty() ? "none" : known) + ")");
       options[name] = py::isinstance<py::str>(value) || !py::hasattr(value, "__fspath__")
                           ? std::string(py::str(value))
-                          : std::string(py::str(py::module_::import("os").attr("fspath")(value)));
+                          : path_text(value);
     }
     scene_ = task_->scene(variant_, options);
     env_ = scene_.environment();

@@ -15,8 +15,6 @@ namespace fist::python {
 
 namespace {
 
-std::string path_text(const py::object& path) { return py::str(py::module_::import("os").attr("fspath")(path)); }
-
 class SkillNetworks {
  public:
   SkillNetworks(const py::object& skills, const py::object& distance_model) {

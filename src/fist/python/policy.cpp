@@ -13,8 +13,6 @@ namespace fist::python {
 
 namespace {
 
-std::string path_text(const py::object& path) { return py::str(py::module_::import("os").attr("fspath")(path)); }
-
 class PythonPolicy {
  public:
   PythonPolicy(const py::object& skills, const py::object& demos, const py::object& distance_model,

@@ -80,12 +80,15 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
   config.model.validate();
   const auto episodes = split_episodes(data);
   const WindowSampler sampler(data, episodes, WindowSamplerOptions{config.horizon, WindowSampling::UniformWindow});
+  // Data-parallel: batch_size windows per process, the global batch world_size times that.
+  const std::shared_ptr<DataParallel> parallel = data_parallel();
+  const int64_t world = parallel ? parallel->world_size() : 1;
   if (config.epochs > 0)
-    config.steps = static_cast<int64_t>(
-        std::ceil(config.epochs * static_cast<double>(sampler.window_count()) / static_cast<double>(config.batch_size)));
+    config.steps = static_cast<int64_t>(std::ceil(config.epochs * static_cast<double>(sampler.window_count()) /
+                                                  static_cast<double>(config.batch_size * world)));
 
   const RunPaths paths(out_dir);
-  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, Json::object());
+  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, Json::object(), parallel.get());
   if (start == RunStart::Cached) return cached_training_result(paths);
 
   seed_torch(config.seed);
@@ -93,6 +96,10 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
   if (finetuning) {
     auto file = open_model_file(init_model, kModelKind);
     load_model_weights(file, init_model, *model);
+  }
+  if (parallel) {
+    parallel->broadcast_module(*model);
+    if (parallel->global_batch_norm()) use_global_batch_statistics(*model, parallel);
   }
   model->train();
   const auto trainable = model->parameters();
@@ -103,7 +110,8 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
       training_loop_spec(config, "train action policy (" + out_dir + ")",
                          finetuning ? "finetune policy" : "train policy", hooks);
   spec.grad_clip_norm = config.grad_clip_norm;
-  const int64_t S = data.observation_dim(), A = data.action_dim(), H = config.horizon, B = config.batch_size;
+  spec.parallel = parallel.get();
+  const int64_t S = data.observation_dim(), A = data.action_dim(), H = config.horizon, B = config.batch_size * world;
   std::vector<float> windows_s(static_cast<size_t>(B * sampler.state_floats()));
   std::vector<float> windows_a(static_cast<size_t>(B * sampler.action_floats()));
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
@@ -120,6 +128,11 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
       const float* wa = windows_a.data() + b * sampler.action_floats();
       std::copy(wa, wa + A, actions.data_ptr<float>() + b * A);
     }
+    if (parallel) {
+      states = parallel->shard(states);
+      actions = parallel->shard(actions);
+      if (goals.defined()) goals = parallel->shard(goals);
+    }
     auto loss = model->nll(states, goals, actions);
     if (step == hooks.nan_at_step) loss = loss * std::numeric_limits<double>::quiet_NaN();
     std::vector<std::pair<std::string, double>> values = {{"nll", loss.item<double>()}};
@@ -131,7 +144,8 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
   info["horizon"] = config.horizon;
   info["steps"] = config.steps;
   if (finetuning) info["init_model"] = init_model;
-  return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model), info.dump(), *model);
+  return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model), info.dump(), *model,
+                             parallel.get());
 }
 
 }  // namespace fist

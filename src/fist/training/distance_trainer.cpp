@@ -78,6 +78,11 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
   const auto episodes = split_episodes(data);
   const DistancePairSampler sampler(data, episodes, pair_options);
   std::unique_ptr<DistancePairSampler> demo_sampler;
+  // Data-parallel: batch_size pairs per process, the global batch world_size times that; each
+  // process's anchors are scored against every process's positives, as one global batch's are.
+  const std::shared_ptr<DataParallel> parallel = data_parallel();
+  const int64_t world = parallel ? parallel->world_size() : 1;
+  const int64_t global_batch = config.batch_size * world;
   int64_t demo_rows = 0;
   if (demos && config.demo_fraction > 0) {
     try {
@@ -85,9 +90,9 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
     } catch (const Error& e) {
       throw Error(std::string("train distance: the demos offer no pair: ") + e.what());
     }
-    demo_rows = std::llround(config.demo_fraction * static_cast<double>(config.batch_size));
+    demo_rows = std::llround(config.demo_fraction * static_cast<double>(global_batch));
   }
-  const int64_t data_rows = config.batch_size - demo_rows;
+  const int64_t data_rows = global_batch - demo_rows;
 
   Json inputs;
   inputs["data_episodes"] = episodes.size();
@@ -97,7 +102,7 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
     inputs["demo_pairs_per_batch"] = demo_rows;
   }
   const RunPaths paths(out_dir);
-  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs);
+  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs, parallel.get());
   if (start == RunStart::Cached) return cached_training_result(paths);
 
   seed_torch(config.seed);
@@ -106,6 +111,7 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
     auto file = open_model_file(init_model, kModelKind);
     load_model_weights(file, init_model, *model);
   }
+  if (parallel) parallel->broadcast_module(*model);
   model->train();
   const auto trainable = model->parameters();
   torch::optim::Adam optimizer(trainable, torch::optim::AdamOptions(config.learning_rate));
@@ -115,20 +121,24 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
       training_loop_spec(config, "train distance (" + out_dir + ")",
                          finetuning ? "finetune distance" : "train distance", hooks);
   spec.unit = "pairs";
+  spec.parallel = parallel.get();
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
   const int64_t state_dim = config.model.state_dim;
-  const auto labels = labels_for(config.batch_size);
+  const auto labels =
+      parallel ? labels_for(config.batch_size) + config.batch_size * parallel->rank() : labels_for(config.batch_size);
 
   auto outcome = run_training_loop(paths, start, spec, *model, optimizer, rng, [&](int64_t step) {
-    DistanceBatch batch{torch::empty({config.batch_size, state_dim}, f32),
-                        torch::empty({config.batch_size, state_dim}, f32)};
+    DistanceBatch batch{torch::empty({global_batch, state_dim}, f32), torch::empty({global_batch, state_dim}, f32)};
     float* anchors = batch.anchors.data_ptr<float>();
     float* positives = batch.positives.data_ptr<float>();
     if (data_rows > 0) sampler.sample_pairs(rng, data_rows, anchors, positives);
     if (demo_rows > 0)
       demo_sampler->sample_pairs(rng, demo_rows, anchors + data_rows * state_dim, positives + data_rows * state_dim);
 
-    const auto logits = model->logits(batch.anchors, batch.positives);
+    const auto logits =
+        parallel ? model->logits_of_embeddings(model->embed(parallel->shard(batch.anchors)),
+                                               parallel->gather_rows(model->embed(parallel->shard(batch.positives))))
+                 : model->logits(batch.anchors, batch.positives);
     auto loss = torch::nn::functional::cross_entropy(logits, labels);
     if (step == hooks.nan_at_step) loss = loss * std::numeric_limits<double>::quiet_NaN();
     const double top1 = logits.detach().argmax(1).eq(labels).to(torch::kFloat64).mean().item<double>();
@@ -142,7 +152,8 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
   info["offset"] = positive_offset_name(config.offset);
   info["steps"] = config.steps;
   if (finetuning) info["init_model"] = init_model;
-  return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model), info.dump(), *model);
+  return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model), info.dump(), *model,
+                             parallel.get());
 }
 
 }  // namespace fist

@@ -164,9 +164,12 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
       throw Error(std::string("train skills: the validation split holds no window: ") + e.what());
     }
   }
+  // Data-parallel: batch_size windows per process, the global batch world_size times that.
+  const std::shared_ptr<DataParallel> parallel = data_parallel();
+  const int64_t world = parallel ? parallel->world_size() : 1;
   if (config.epochs > 0) {
     const double steps = std::ceil(config.epochs * static_cast<double>(sampler.window_count()) /
-                                   static_cast<double>(config.batch_size));
+                                   static_cast<double>(config.batch_size * world));
     config.steps = std::max<int64_t>(1, static_cast<int64_t>(steps));
   }
 
@@ -176,7 +179,7 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   inputs["train_windows"] = sampler.window_count();
   if (validation_sampler) inputs["validation_windows"] = validation_sampler->window_count();
   const RunPaths paths(out_dir);
-  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs);
+  const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs, parallel.get());
   if (start == RunStart::Cached) return cached_training_result(paths);
 
   // Model and optimiser, seeded.
@@ -185,6 +188,10 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   if (finetuning) {
     auto file = open_model_file(init_model, kModelKind);
     load_model_weights(file, init_model, *model);
+  }
+  if (parallel) {
+    parallel->broadcast_module(*model);
+    model->use_global_batch(parallel, parallel->global_batch_norm());
   }
   std::vector<torch::Tensor> trainable;
   if (frozen_body) {
@@ -211,6 +218,7 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
       training_loop_spec(config, "train skills (" + out_dir + ")",
                          finetuning ? "finetune skills" : "train skills", hooks);
   spec.grad_clip_norm = config.grad_clip_norm;
+  spec.parallel = parallel.get();
   if (validation_sampler) {
     spec.validate_every = config.validate_every;
     spec.validate = [&] {
@@ -219,7 +227,8 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
     };
   }
   const auto outcome = run_training_loop(paths, start, spec, *model, *optimizer, rng, [&](int64_t step) {
-    const SkillBatch batch = sample_skill_batch(sampler, rng, config.batch_size);
+    SkillBatch batch = sample_skill_batch(sampler, rng, config.batch_size * world);
+    if (parallel) batch = SkillBatch{parallel->shard(batch.states), parallel->shard(batch.actions)};
     SkillLosses losses = model->loss(batch);
     if (step == hooks.nan_at_step) {
       losses.rec = losses.rec * std::numeric_limits<double>::quiet_NaN();
@@ -231,7 +240,7 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   if (!outcome.finished) return outcome.result;
 
   return finish_training_run(paths, outcome.result, kModelKind, to_json(config.model),
-                             info_json(config, config.steps, init_model).dump(), *model);
+                             info_json(config, config.steps, init_model).dump(), *model, parallel.get());
 }
 
 }  // namespace fist

@@ -2,13 +2,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
+
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 
 namespace fist {
 
 RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved_config_json, const Dataset& data,
-                              const std::string& init_model, const nlohmann::ordered_json& extra_inputs) {
+                              const std::string& init_model, const nlohmann::ordered_json& extra_inputs,
+                              DataParallel* parallel) {
   nlohmann::ordered_json resolved = nlohmann::ordered_json::parse(resolved_config_json);
   nlohmann::ordered_json inputs;
   inputs["data_rows"] = data.size();
@@ -18,15 +21,26 @@ RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved
     inputs["init_model"] = init_model;
     inputs["init_model_fingerprint"] = file_fingerprint(init_model);
   }
+  if (parallel) {
+    inputs["world_size"] = parallel->world_size();
+    if (!parallel->global_batch_norm()) inputs["batchnorm"] = "local";
+  }
   resolved["inputs"] = inputs;
-  return prepare_run_directory(paths, resolved.dump(2) + "\n");
+  if (!parallel) return prepare_run_directory(paths, resolved.dump(2) + "\n");
+  // Rank 0 writes config.json (or checks it against a run already there) before the others read it.
+  if (!parallel->is_main()) parallel->barrier();
+  const RunStart start = prepare_run_directory(paths, resolved.dump(2) + "\n");
+  if (parallel->is_main()) parallel->barrier();
+  return start;
 }
 
 LoopValues apply_step(LoopValues values, int64_t step, const TrainingLoopSpec& spec, const torch::Tensor& loss,
                       const std::vector<torch::Tensor>& trainable, torch::optim::Optimizer& optimizer) {
+  if (spec.parallel) spec.parallel->average_values(values);  // so that every process stops alike
   check_finite_losses(values, step, spec.what);
   clear_gradients(trainable);
   loss.backward();
+  if (spec.parallel) spec.parallel->average_gradients(trainable);
   if (spec.grad_clip_norm > 0) torch::nn::utils::clip_grad_norm_(trainable, spec.grad_clip_norm);
   optimizer.step();
   return values;
@@ -34,10 +48,13 @@ LoopValues apply_step(LoopValues values, int64_t step, const TrainingLoopSpec& s
 
 TrainingResult finish_training_run(const RunPaths& paths, TrainingResult result, const std::string& kind,
                                    const std::string& model_config_json, const std::string& info_json,
-                                   torch::nn::Module& model) {
+                                   torch::nn::Module& model, DataParallel* parallel) {
   result.model_path = paths.model;
-  save_model_file(paths.model, kind, model_config_json, info_json, model);
-  write_text_atomically(paths.result, to_json(result));
+  if (!parallel || parallel->is_main()) {
+    save_model_file(paths.model, kind, model_config_json, info_json, model);
+    write_text_atomically(paths.result, to_json(result));
+  }
+  if (parallel) parallel->barrier();
   return result;
 }
 
@@ -54,8 +71,11 @@ TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, con
       throw Error(paths.checkpoint + ": checkpoint is at step " + std::to_string(book.step) + ", beyond the run's " +
                   std::to_string(spec.steps) + " steps");
   }
-  JsonlLog log(paths.log, start == RunStart::Resume ? book.step : -1);
-  LoopTimer timer(book, spec.steps, spec.batch_size, spec.label, spec.progress, spec.unit);
+  const bool main = !spec.parallel || spec.parallel->is_main();
+  std::optional<JsonlLog> log;
+  if (main) log.emplace(paths.log, start == RunStart::Resume ? book.step : -1);
+  const int64_t world = spec.parallel ? spec.parallel->world_size() : 1;
+  LoopTimer timer(book, spec.steps, spec.batch_size * world, spec.label, spec.progress && main, spec.unit);
 
   for (int64_t step = book.step + 1; step <= spec.steps; ++step) {
     const auto values = step_fn(step);
@@ -68,8 +88,9 @@ TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, con
       line["windows_per_second"] = timer.windows_per_second(step);
       line["lr"] = optimizer.param_groups()[0].options().get_lr();
       line["elapsed"] = timer.elapsed();
-      log.write(line.dump());
+      if (log) log->write(line.dump());
     }
+    // Every process validates (rank 0 logs it), so that their torch generators stay in step.
     if (spec.validate && ((spec.validate_every > 0 && step % spec.validate_every == 0) || last)) {
       const LoopValues values = spec.validate();
       nlohmann::ordered_json line;
@@ -79,7 +100,7 @@ TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, con
       for (const auto& [k, v] : values) book.last_validation[k] = v;
       for (const auto& [k, v] : book.last_validation) line[k] = v;
       line["elapsed"] = timer.elapsed();
-      log.write(line.dump());
+      if (log) log->write(line.dump());
     }
     book.step = step;
     if (step % spec.checkpoint_every == 0 || last) {
@@ -90,7 +111,7 @@ TrainingLoopOutcome run_training_loop(const RunPaths& paths, RunStart start, con
       state.step = step;
       state.rng = rng.state();
       state.extra_json = book.to_json(timer.elapsed());
-      save_checkpoint(paths.checkpoint, model, optimizer, state);
+      if (main) save_checkpoint(paths.checkpoint, model, optimizer, state);
     }
     timer.tick(step, book);
     if (step == spec.stop_after_step && !last) return {training_result_at(step, timer, book), false};

@@ -17,6 +17,7 @@
 
 #include "fist/common/rng.h"
 #include "fist/training/checkpoint.h"
+#include "fist/training/data_parallel.h"
 #include "fist/training/skill_trainer.h"  // TrainingHooks
 
 namespace fist {
@@ -24,9 +25,12 @@ namespace fist {
 // Writes config.json (unless the directory holds a run: then it must have the same settings) as
 // `resolved_config_json` plus "inputs": the data's rows and fingerprint, the model a fine-tuning
 // run starts from (`init_model`, empty when training from scratch) and its fingerprint, and the
-// trainer's own `extra_inputs` entries. Returns how the run starts (prepare_run_directory).
+// trainer's own `extra_inputs` entries. Returns how the run starts (prepare_run_directory). In a
+// data-parallel run rank 0 prepares the directory (its config also records the world size) and the
+// others then read it.
 RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved_config_json, const Dataset& data,
-                              const std::string& init_model, const nlohmann::ordered_json& extra_inputs);
+                              const std::string& init_model, const nlohmann::ordered_json& extra_inputs,
+                              DataParallel* parallel = nullptr);
 
 using LoopValues = std::vector<std::pair<std::string, double>>;
 
@@ -42,6 +46,9 @@ struct TrainingLoopSpec {
   // {"kind": "validation"} line and kept as the run's last validation metrics.
   int64_t validate_every = 0;
   std::function<LoopValues()> validate;
+  // Data-parallel training (null: one process): logged values and gradients are averaged over the
+  // processes before the check and the update; rank 0 alone logs, checkpoints and shows progress.
+  DataParallel* parallel = nullptr;
 };
 
 // The spec of a trainer's run from its config (steps, batch_size, log_every, checkpoint_every,
@@ -76,10 +83,11 @@ struct TrainingLoopOutcome {
 };
 
 // A finished run: model.pt (kind, the model's config and the run's info, both JSON) and
-// result.json. Returns the result with its model_path.
+// result.json, written by rank 0 of a data-parallel run (the others return once they exist).
+// Returns the result with its model_path.
 TrainingResult finish_training_run(const RunPaths& paths, TrainingResult result, const std::string& kind,
                                    const std::string& model_config_json, const std::string& info_json,
-                                   torch::nn::Module& model);
+                                   torch::nn::Module& model, DataParallel* parallel = nullptr);
 
 // Runs the steps after the checkpoint (start == Resume) or from step 1 (Fresh) up to spec.steps.
 // `rng` is the sampler's generator: it is checkpointed and restored with the model and optimiser.

@@ -1,0 +1,282 @@
+#include "fist/training/data_parallel.h"
+
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+
+#include <chrono>
+#include <cstdlib>
+#include <mutex>
+#include <thread>
+
+#include "fist/common/error.h"
+
+namespace fist {
+
+namespace {
+
+std::string variable(const char* name) {
+  const char* value = std::getenv(name);
+  return value ? std::string(value) : std::string();
+}
+
+int64_t integer_variable(const char* name, int64_t min, int64_t max) {
+  const std::string text = variable(name);
+  if (text.empty())
+    throw Error(std::string("data-parallel training: ") + name + " is not set (with WORLD_SIZE above 1, set RANK, "
+                "WORLD_SIZE, MASTER_ADDR and MASTER_PORT, as torchrun does)");
+  size_t used = 0;
+  int64_t value = 0;
+  try {
+    value = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || value < min || value > max)
+    throw Error(std::string("data-parallel training: ") + name + "='" + text + "' is not an integer in " +
+                std::to_string(min) + ".." + std::to_string(max));
+  return value;
+}
+
+DataParallel* group_of(int64_t handle) { return reinterpret_cast<DataParallel*>(handle); }
+
+// y = sum over processes of x; the gradient of x is the sum over processes of y's gradients
+// (every process's loss reads y).
+struct AllReduceSum : public torch::autograd::Function<AllReduceSum> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, int64_t handle);
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads);
+};
+
+// y = every process's x stacked in rank order; x's gradient is its rows of the summed gradients.
+struct AllGatherRows : public torch::autograd::Function<AllGatherRows> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, int64_t handle);
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads);
+};
+
+}  // namespace
+
+struct DataParallel::Group {
+  c10::intrusive_ptr<c10d::TCPStore> store;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> gloo;
+};
+
+DataParallelSettings data_parallel_settings_from_environment() {
+  DataParallelSettings s;
+  if (variable("WORLD_SIZE").empty()) return s;
+  s.world_size = static_cast<int>(integer_variable("WORLD_SIZE", 1, 1 << 20));
+  if (s.world_size == 1) return s;
+  s.rank = static_cast<int>(integer_variable("RANK", 0, s.world_size - 1));
+  s.local_rank = variable("LOCAL_RANK").empty() ? s.rank : static_cast<int>(integer_variable("LOCAL_RANK", 0, 1 << 20));
+  s.master_addr = variable("MASTER_ADDR");
+  if (s.master_addr.empty())
+    throw Error("data-parallel training: MASTER_ADDR is not set (the host of rank 0, which serves the rendezvous)");
+  s.master_port = static_cast<int>(integer_variable("MASTER_PORT", 1, 65535));
+  const std::string batch_norm = variable("FIST_DIST_BATCHNORM");
+  if (!batch_norm.empty() && batch_norm != "global" && batch_norm != "local")
+    throw Error("data-parallel training: FIST_DIST_BATCHNORM='" + batch_norm + "' (expected global or local)");
+  s.global_batch_norm = batch_norm != "local";
+  const std::string timeout = variable("FIST_DIST_TIMEOUT");
+  if (!timeout.empty()) {
+    char* end = nullptr;
+    s.timeout_seconds = std::strtod(timeout.c_str(), &end);
+    if (end == timeout.c_str() || *end != '\0' || !(s.timeout_seconds > 0))
+      throw Error("data-parallel training: FIST_DIST_TIMEOUT='" + timeout + "' is not a positive number of seconds");
+  }
+  return s;
+}
+
+DataParallel::DataParallel(const DataParallelSettings& settings) : settings_(settings), group_(std::make_unique<Group>()) {
+  const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(settings.timeout_seconds * 1000));
+  const std::string where = settings.master_addr + ":" + std::to_string(settings.master_port);
+  const std::string who = "rank " + std::to_string(settings.rank) + " of " + std::to_string(settings.world_size);
+  try {
+    c10d::TCPStoreOptions options;
+    options.port = static_cast<uint16_t>(settings.master_port);
+    options.isServer = settings.rank == 0;
+    options.numWorkers = settings.world_size;
+    options.waitWorkers = true;
+    options.timeout = timeout;
+    group_->store = c10::make_intrusive<c10d::TCPStore>(settings.master_addr, options);
+  } catch (const std::exception& e) {
+    throw Error("data-parallel training (" + who + "): rendezvous at " + where + " failed: " + e.what());
+  }
+  try {
+    auto options = c10d::ProcessGroupGloo::Options::create(timeout);
+    const std::string interface = variable("GLOO_SOCKET_IFNAME");
+    const bool loopback = settings.master_addr == "127.0.0.1" || settings.master_addr == "localhost";
+    if (!interface.empty())
+      options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(interface));
+    else if (loopback)
+      options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+    else
+      options->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+    group_->gloo = c10::make_intrusive<c10d::ProcessGroupGloo>(group_->store, settings.rank, settings.world_size, options);
+  } catch (const std::exception& e) {
+    throw Error("data-parallel training (" + who + "): connecting the processes (Gloo, rendezvous at " + where +
+                ") failed: " + e.what());
+  }
+}
+
+DataParallel::~DataParallel() = default;
+
+void DataParallel::run_collective(const char* what, const std::function<void()>& collective) {
+  try {
+    collective();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    fail(what, e.what());
+  }
+}
+
+void DataParallel::fail(const char* what, const std::string& reason) {
+  // Which ranks still answer: each one that sees the failure says so in the store; those that
+  // have not within a few seconds are named. Rank 0 serves the store, so when it is gone the
+  // store is too.
+  const int world = settings_.world_size, me = settings_.rank;
+  std::string gone, note;
+  try {
+    auto& store = *group_->store;
+    store.set("fist/failed/" + std::to_string(me), std::vector<uint8_t>{1});
+    std::vector<bool> answered(static_cast<size_t>(world), false);
+    answered[static_cast<size_t>(me)] = true;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    int missing = world - 1;
+    while (missing > 0 && std::chrono::steady_clock::now() < deadline) {
+      for (int r = 0; r < world; ++r)
+        if (!answered[static_cast<size_t>(r)] && store.check({"fist/failed/" + std::to_string(r)})) {
+          answered[static_cast<size_t>(r)] = true;
+          --missing;
+        }
+      if (missing > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    for (int r = 0; r < world; ++r)
+      if (!answered[static_cast<size_t>(r)]) gone += (gone.empty() ? "" : ", ") + std::to_string(r);
+    if (!gone.empty()) gone = (gone.find(',') == std::string::npos ? "rank " : "ranks ") + gone;
+  } catch (const std::exception&) {
+    gone = "rank 0";
+    note = ", and with it the rendezvous store it serves at " + settings_.master_addr + ":" +
+           std::to_string(settings_.master_port);
+  }
+  if (gone.empty()) gone = "a rank";
+  throw Error("data-parallel training: " + gone + " of " + std::to_string(world) + " stopped answering during " + what +
+              note + " (seen by rank " + std::to_string(me) + "; training stops, the last checkpoint is kept): " + reason);
+}
+
+torch::Tensor DataParallel::sum(const torch::Tensor& local) {
+  return AllReduceSum::apply(local, reinterpret_cast<int64_t>(this));
+}
+
+torch::Tensor DataParallel::gather_rows(const torch::Tensor& local) {
+  return AllGatherRows::apply(local, reinterpret_cast<int64_t>(this));
+}
+
+torch::Tensor DataParallel::shard(const torch::Tensor& global) const {
+  const int64_t rows = global.size(0) / settings_.world_size;
+  if (rows * settings_.world_size != global.size(0))
+    throw Error("data-parallel training: a global batch of " + std::to_string(global.size(0)) +
+                " rows does not split into " + std::to_string(settings_.world_size) + " equal shards");
+  return global.slice(0, settings_.rank * rows, (settings_.rank + 1) * rows);
+}
+
+void DataParallel::all_reduce_in_place(torch::Tensor& tensor, const char* what) {
+  std::vector<torch::Tensor> one = {tensor};
+  run_collective(what, [&] { group_->gloo->allreduce(one)->wait(); });
+}
+
+std::vector<torch::Tensor> DataParallel::all_gather(const torch::Tensor& tensor, const char* what) {
+  std::vector<torch::Tensor> input = {tensor.contiguous()};
+  std::vector<std::vector<torch::Tensor>> output(1);
+  for (int r = 0; r < settings_.world_size; ++r) output[0].push_back(torch::empty_like(input[0]));
+  run_collective(what, [&] { group_->gloo->allgather(output, input)->wait(); });
+  return output[0];
+}
+
+void DataParallel::average_gradients(const std::vector<torch::Tensor>& parameters) {
+  std::vector<torch::Tensor> grads, flat_parts;
+  for (const auto& p : parameters)
+    if (p.grad().defined()) grads.push_back(p.grad());
+  if (grads.empty()) return;
+  for (const auto& g : grads) flat_parts.push_back(g.reshape({-1}));
+  torch::Tensor flat = torch::cat(flat_parts);
+  all_reduce_in_place(flat, "the gradient all-reduce");
+  flat.div_(settings_.world_size);
+  int64_t offset = 0;
+  for (auto& g : grads) {
+    const int64_t n = g.numel();
+    g.copy_(flat.slice(0, offset, offset + n).view_as(g));
+    offset += n;
+  }
+}
+
+void DataParallel::average_values(std::vector<std::pair<std::string, double>>& values) {
+  if (values.empty()) return;
+  torch::Tensor t = torch::empty({static_cast<int64_t>(values.size())}, torch::kFloat64);
+  double* w = t.data_ptr<double>();
+  for (size_t i = 0; i < values.size(); ++i) w[i] = values[i].second;
+  all_reduce_in_place(t, "the loss all-reduce");
+  for (size_t i = 0; i < values.size(); ++i) values[i].second = w[i] / settings_.world_size;
+}
+
+void DataParallel::broadcast_module(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> tensors = module.parameters();
+  for (const auto& b : module.buffers()) tensors.push_back(b);
+  for (auto& t : tensors) {
+    std::vector<torch::Tensor> one = {t};
+    run_collective("the parameter broadcast", [&] { group_->gloo->broadcast(one)->wait(); });
+  }
+}
+
+void DataParallel::barrier() {
+  run_collective("a barrier", [&] { group_->gloo->barrier()->wait(); });
+}
+
+namespace {
+
+torch::Tensor AllReduceSum::forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, int64_t handle) {
+  ctx->saved_data["group"] = handle;
+  torch::Tensor y = x.detach().clone().contiguous();
+  group_of(handle)->all_reduce_in_place(y, "a batch-statistics all-reduce");
+  return y;
+}
+
+torch::autograd::variable_list AllReduceSum::backward(torch::autograd::AutogradContext* ctx,
+                                                      torch::autograd::variable_list grads) {
+  torch::Tensor g = grads[0].clone().contiguous();
+  group_of(ctx->saved_data["group"].toInt())->all_reduce_in_place(g, "a batch-statistics gradient all-reduce");
+  return {g, torch::Tensor()};
+}
+
+torch::Tensor AllGatherRows::forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, int64_t handle) {
+  ctx->saved_data["group"] = handle;
+  ctx->saved_data["rows"] = x.size(0);
+  return torch::cat(group_of(handle)->all_gather(x.detach(), "a row all-gather"));
+}
+
+torch::autograd::variable_list AllGatherRows::backward(torch::autograd::AutogradContext* ctx,
+                                                       torch::autograd::variable_list grads) {
+  DataParallel* group = group_of(ctx->saved_data["group"].toInt());
+  const int64_t rows = ctx->saved_data["rows"].toInt();
+  torch::Tensor g = grads[0].clone().contiguous();
+  group->all_reduce_in_place(g, "a row all-gather's gradient all-reduce");
+  return {g.slice(0, group->rank() * rows, (group->rank() + 1) * rows), torch::Tensor()};
+}
+
+}  // namespace
+
+std::shared_ptr<DataParallel> data_parallel() {
+  static std::mutex mutex;
+  static std::shared_ptr<DataParallel> group;
+  static bool made = false;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!made) {
+    const DataParallelSettings settings = data_parallel_settings_from_environment();
+    if (settings.world_size > 1) group = std::make_shared<DataParallel>(settings);
+    made = true;
+  }
+  return group;
+}
+
+}  // namespace fist
