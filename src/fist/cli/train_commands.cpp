@@ -102,6 +102,7 @@ std::string apply_config_file(const Args& args, SkillTrainingConfig& c) {
 }
 
 void report(const char* what, const TrainingResult& r, int64_t batch_size) {
+  if (r.rank != 0) return;  // a data-parallel run reports once, from rank 0
   std::string metrics;
   char buf[96];
   for (const auto& [k, v] : r.final_metrics) {
@@ -114,7 +115,8 @@ void report(const char* what, const TrainingResult& r, int64_t batch_size) {
                 static_cast<long long>(r.steps), metrics.c_str(), r.model_path.c_str());
     return;
   }
-  const double rate = r.wall_seconds > 0 ? static_cast<double>(r.steps * batch_size) / r.wall_seconds : 0.0;
+  const double rate =
+      r.wall_seconds > 0 ? static_cast<double>(r.steps * batch_size * r.world_size) / r.wall_seconds : 0.0;
   std::printf("%s: %lld steps in %.1f s (%.0f windows/s overall): %s\n  model: %s\n", what,
               static_cast<long long>(r.steps), r.wall_seconds, rate, metrics.c_str(), r.model_path.c_str());
 }

@@ -3,6 +3,7 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <mutex>
@@ -17,6 +18,12 @@ namespace {
 std::string variable(const char* name) {
   const char* value = std::getenv(name);
   return value ? std::string(value) : std::string();
+}
+
+// RANK, else (in a Slurm step that names MASTER_ADDR) Slurm's own variable for it.
+const char* rank_variable(const char* conventional, const char* slurm) {
+  if (!variable(conventional).empty() || variable("MASTER_ADDR").empty() || variable(slurm).empty()) return conventional;
+  return slurm;
 }
 
 int64_t integer_variable(const char* name, int64_t min, int64_t max) {
@@ -63,11 +70,13 @@ struct DataParallel::Group {
 
 DataParallelSettings data_parallel_settings_from_environment() {
   DataParallelSettings s;
-  if (variable("WORLD_SIZE").empty()) return s;
-  s.world_size = static_cast<int>(integer_variable("WORLD_SIZE", 1, 1 << 20));
+  const char* world_name = rank_variable("WORLD_SIZE", "SLURM_NTASKS");
+  if (variable(world_name).empty()) return s;
+  s.world_size = static_cast<int>(integer_variable(world_name, 1, 1 << 20));
   if (s.world_size == 1) return s;
-  s.rank = static_cast<int>(integer_variable("RANK", 0, s.world_size - 1));
-  s.local_rank = variable("LOCAL_RANK").empty() ? s.rank : static_cast<int>(integer_variable("LOCAL_RANK", 0, 1 << 20));
+  s.rank = static_cast<int>(integer_variable(rank_variable("RANK", "SLURM_PROCID"), 0, s.world_size - 1));
+  const char* local_name = rank_variable("LOCAL_RANK", "SLURM_LOCALID");
+  s.local_rank = variable(local_name).empty() ? s.rank : static_cast<int>(integer_variable(local_name, 0, 1 << 20));
   s.master_addr = variable("MASTER_ADDR");
   if (s.master_addr.empty())
     throw Error("data-parallel training: MASTER_ADDR is not set (the host of rank 0, which serves the rendezvous)");
@@ -96,7 +105,9 @@ DataParallel::DataParallel(const DataParallelSettings& settings) : settings_(set
     options.isServer = settings.rank == 0;
     options.numWorkers = settings.world_size;
     options.waitWorkers = true;
-    options.timeout = timeout;
+    // The processes may start minutes apart (a scheduler, a slow disk): the rendezvous waits
+    // longer than a collective does.
+    options.timeout = std::max(timeout, std::chrono::milliseconds(300000));
     group_->store = c10::make_intrusive<c10d::TCPStore>(settings.master_addr, options);
   } catch (const std::exception& e) {
     throw Error("data-parallel training (" + who + "): rendezvous at " + where + " failed: " + e.what());

@@ -123,6 +123,20 @@ def test_a_killed_rank_stops_the_other_naming_it_and_the_run_resumes(tmp_path, d
     assert_close(weights(tmp_path / "run" / "model.pt"), weights(tmp_path / "whole" / "model.pt"), 0.0)
 
 
+def test_a_slurm_steps_variables_stand_in_for_rank_and_world_size(tmp_path, data):
+    port = free_port()
+    procs = []
+    for rank in range(2):
+        env = {k: v for k, v in os.environ.items() if k not in ("RANK", "WORLD_SIZE", "LOCAL_RANK")}
+        env.update(SLURM_PROCID=str(rank), SLURM_NTASKS="2", SLURM_LOCALID=str(rank), MASTER_ADDR="127.0.0.1",
+                   MASTER_PORT=str(port))
+        procs.append(subprocess.Popen([FIST, "train", "skills", "--data", str(data), "--steps", "2", "--batch", "64",
+                                       "--quiet", "--out", str(tmp_path / "slurm")], env=env,
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+    finish(procs)
+    assert json.loads((tmp_path / "slurm" / "config.json").read_text())["inputs"]["world_size"] == 2
+
+
 def test_without_the_variables_training_is_one_process(tmp_path, data):
     env = {k: v for k, v in os.environ.items() if k not in ("RANK", "WORLD_SIZE", "MASTER_ADDR", "MASTER_PORT")}
     done = subprocess.run([FIST, "train", "skills", "--data", str(data), "--steps", "2", "--batch", "64", "--quiet",

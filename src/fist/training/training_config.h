@@ -70,6 +70,7 @@ struct TrainingResult {
   // total, ... or infonce, top1), plus the last validation ones prefixed "val_".
   std::map<std::string, double> final_metrics;
   std::string model_path;    // <out_dir>/model.pt
+  int rank = 0, world_size = 1;  // of a data-parallel run (not written to result.json)
 };
 
 // JSON text (pretty-printed, keys in declaration order). Enums are written by name: sampling

@@ -50,6 +50,10 @@ TrainingResult finish_training_run(const RunPaths& paths, TrainingResult result,
                                    const std::string& model_config_json, const std::string& info_json,
                                    torch::nn::Module& model, DataParallel* parallel) {
   result.model_path = paths.model;
+  if (parallel) {
+    result.rank = parallel->rank();
+    result.world_size = parallel->world_size();
+  }
   if (!parallel || parallel->is_main()) {
     save_model_file(paths.model, kind, model_config_json, info_json, model);
     write_text_atomically(paths.result, to_json(result));
