@@ -9,6 +9,7 @@
 #include "fist/common/error.h"
 #include "fist/experiments/report.h"
 #include "fist/tasks/registry.h"
+#include "fist/training/data_parallel_settings.h"
 
 namespace fist::cli {
 namespace {
@@ -61,6 +62,12 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("demos", "", "a demo file of your own (D4RL layout) instead of the generated demos; one " + kind + " only")
       .flag("quiet", "no progress lines");
   if (!args.parse(argv)) return 0;
+  // Every process would run the whole pipeline and write the same files.
+  if (const auto parallel = data_parallel_settings_from_environment(); parallel.world_size > 1)
+    throw Error("fist reproduce runs as one process, but the environment makes this rank " +
+                std::to_string(parallel.rank) + " of " + std::to_string(parallel.world_size) +
+                " (WORLD_SIZE or a Slurm step's SLURM_NTASKS): train data-parallel with `fist train skills` or "
+                "`fist train distance`, or unset the variables");
   if (!args.str("demos").empty() && args.str(kind) == "all")
     throw Error("--demos holds the demos of one " + kind + ": name it with --" + kind + " instead of all");
   std::vector<std::string> variants = task.variants();

@@ -154,3 +154,11 @@ def test_a_malformed_variable_is_named(tmp_path, data):
     done = subprocess.run([FIST, "train", "skills", "--data", str(data), "--steps", "2", "--out", str(tmp_path / "b")],
                           env=env, capture_output=True, text=True)
     assert done.returncode != 0 and "FIST_DIST_BATCHNORM='sync' (expected global or local)" in done.stderr
+
+
+def test_the_reproduction_refuses_to_run_in_several_processes(tmp_path):
+    env = dict(os.environ, WORLD_SIZE="2", RANK="1", MASTER_ADDR="127.0.0.1", MASTER_PORT=str(free_port()))
+    done = subprocess.run([FIST, "reproduce", "pointmaze", "--budget", "smoke", "--work-dir", str(tmp_path)], env=env,
+                          capture_output=True, text=True)
+    assert done.returncode != 0 and "fist reproduce runs as one process" in done.stderr
+    assert not list(tmp_path.iterdir())
