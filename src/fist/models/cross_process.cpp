@@ -4,12 +4,12 @@ namespace fist {
 
 torch::Tensor global_batch_norm(const torch::Tensor& x, torch::nn::BatchNorm1dImpl& norm, CrossProcess& group) {
   const int64_t channels = x.size(1);
-  // One all-reduce of [sum x, sum x^2, rows] (each costs a round trip between the processes), in
-  // float64 so that E[x^2] - E[x]^2 keeps a single process's BatchNorm's precision.
+  // One all-reduce of [sum x, sum x^2] (each costs a round trip between the processes), in float64
+  // so that E[x^2] - E[x]^2 keeps a single process's BatchNorm's precision. Every process holds
+  // the same number of rows (its shard of the global batch).
   const auto xd = x.to(torch::kFloat64);
-  const auto totals = group.sum(torch::cat(
-      {xd.sum(0), xd.square().sum(0), torch::full({1}, static_cast<double>(x.size(0)), xd.options())}));
-  const double count = totals[2 * channels].item<double>();
+  const auto totals = group.sum(torch::cat({xd.sum(0), xd.square().sum(0)}));
+  const double count = static_cast<double>(x.size(0)) * group.world_size();
   const auto mean = totals.slice(0, 0, channels) / count;
   const auto variance = (totals.slice(0, channels, 2 * channels) / count - mean.square()).clamp_min(0.0);
   const double eps = norm.options.eps();

@@ -21,9 +21,9 @@ class CrossProcess {
   virtual torch::Tensor gather_rows(const torch::Tensor& local) = 0;
 };
 
-// BatchNorm1d in training mode over the rows of every process: the global batch's mean and
-// (biased) variance normalise, its unbiased variance updates the running statistics, as
-// torch::nn::BatchNorm1d does for one process holding every row.
+// BatchNorm1d in training mode over the rows of every process (each holding as many): the global
+// batch's mean and (biased) variance normalise, its unbiased variance updates the running
+// statistics, as torch::nn::BatchNorm1d does for one process holding every row.
 torch::Tensor global_batch_norm(const torch::Tensor& x, torch::nn::BatchNorm1dImpl& norm, CrossProcess& group);
 
 }  // namespace fist

@@ -46,7 +46,10 @@ CArray<T> checked_array(py::handle value, const std::string& name,
   if (value.is_none()) throw py::value_error(name + ": expected an array of shape " + shape_text(shape) + ", got None");
   py::array a;
   try {
-    a = py::module_::import("numpy").attr("asarray")(value);
+    // An array is taken as it is (the policy's step passes one every call); anything else goes
+    // through numpy.asarray.
+    a = py::isinstance<py::array>(value) ? py::reinterpret_borrow<py::array>(value)
+                                         : py::array(py::module_::import("numpy").attr("asarray")(value));
   } catch (py::error_already_set& e) {
     throw py::value_error(name + ": expected an array of shape " + shape_text(shape) + ", got a " +
                           std::string(py::str(py::type::handle_of(value).attr("__name__"))) + " (" + e.what() + ")");

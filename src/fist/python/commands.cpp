@@ -89,30 +89,27 @@ void bind_commands(py::module_& m) {
       "Settings are the command's flags as keyword arguments or a dict (settings=), '_' for '-':\n"
       "numbers and paths as values, True for a flag, lists joined by commas, None or False left out.\n"
       "Returns 0; an error raises fist.Error.";
-  m.def(
-      "train_skills",
-      [](const py::object& settings, const py::kwargs& kw) {
-        return run_argv(joined({"train", "skills"}, settings_argv(settings, kw)));
-      },
-      py::arg("settings") = py::none(),
-      (std::string("`fist train skills`: pretrains the skill model (data=, out=, steps=, ...).\n") + settings_doc).c_str());
-  m.def(
-      "train_distance",
-      [](const py::object& settings, const py::kwargs& kw) {
-        return run_argv(joined({"train", "distance"}, settings_argv(settings, kw)));
-      },
-      py::arg("settings") = py::none(),
-      (std::string("`fist train distance`: trains the contrastive distance (data=, out=, ...).\n") + settings_doc).c_str());
-  m.def(
-      "finetune",
-      [](const py::object& settings, const py::kwargs& kw) {
-        return run_argv(joined({"finetune"}, settings_argv(settings, kw)));
-      },
-      py::arg("settings") = py::none(),
-      (std::string("`fist finetune`: fine-tunes a skill model on demos (from_=..., or settings={'from': ...}, "
-                   "demos=, out=).\n") +
-       settings_doc)
-          .c_str());
+  // The commands without a task word: Python name, the command line's words, what it does.
+  struct Fixed {
+    const char* name;
+    cli::Argv words;
+    const char* what;
+  };
+  const std::vector<Fixed> fixed = {
+      {"train_skills", {"train", "skills"}, "pretrains the skill model (data=, out=, steps=, ...)"},
+      {"train_distance", {"train", "distance"}, "trains the contrastive distance (data=, out=, ...)"},
+      {"finetune", {"finetune"}, "fine-tunes a skill model on demos (from_=..., or settings={'from': ...}, demos=, out=)"},
+  };
+  for (const Fixed& f : fixed) {
+    std::string line;
+    for (const auto& w : f.words) line += (line.empty() ? "" : " ") + w;
+    m.def(
+        f.name,
+        [words = f.words](const py::object& settings, const py::kwargs& kw) {
+          return run_argv(joined(words, settings_argv(settings, kw)));
+        },
+        py::arg("settings") = py::none(), ("`fist " + line + "`: " + f.what + ".\n" + settings_doc).c_str());
+  }
   for (const char* name : {"evaluate", "reproduce", "report"}) {
     const std::string command = name;
     m.def(
