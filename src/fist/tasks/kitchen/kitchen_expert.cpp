@@ -25,7 +25,16 @@ constexpr std::array<double, KitchenArm::kArmJoints> kWorkingPosture = {1.104, -
                                                                          -1.874, 0.312, 2.429};
 constexpr double kReconfigureSpeed = 2.0;  // rad/s per joint on the way to the working posture
 constexpr double kMaxJointStep = 0.2;      // radians per control step
-constexpr double kPassing = 0.05;          // metres: the tolerance of a waypoint on the way (not at an object)
+// Tolerances, in metres, of waypoints that are not at an object. The arm lags its set point by
+// up to 0.5 m on long moves (its joints run at their speed limits), so a tight tolerance there is
+// a wait: on the way to an object's front, then backing off it once let go, and the half-way point
+// between two sub-tasks where the path is clear of the kettle (near it, cutting the corner knocks
+// it over).
+constexpr double kPassing = 0.08;
+constexpr double kBackingOff = 0.08;
+constexpr double kHalfWay = 0.15, kHalfWayInTheOpen = 0.35;
+// Steps the hand holds still while the fingers close on a handle, and after they let go.
+constexpr int kGripping = 3, kLettingGo = 1;
 constexpr double kKettleTilt = 0.7;        // radians from the vertical (see tilted_down)
 
 Quat matrix_quaternion(const double (&rows)[9]) {
@@ -153,7 +162,7 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       const int pieces = 6;
       for (int k = 1; k <= pieces; ++k)
         w.push_back(manipulation(waypoint(at(from + (to - from) * k / pieces, -0.045), forward_orientation(), kClosed, 0.6 * slow, 0.03, 12)));
-      w.push_back(waypoint(at(to, -0.13), forward_orientation(), kClosed, fast, 0.03));
+      w.push_back(waypoint(at(to, -0.13), forward_orientation(), kClosed, fast, kBackingOff));
       break;
     }
     case KitchenSubtask::LightSwitch: {
@@ -164,7 +173,7 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       w.push_back(waypoint(front, forward_orientation(), kClosed, fast, kPassing));
       w.push_back(waypoint(beside, forward_orientation(), kClosed, slow, 0.01, 30));
       w.push_back(manipulation(waypoint(pushed, forward_orientation(), kClosed, slow, 0.015, 40, 1)));
-      w.push_back(waypoint({pushed[0], pushed[1] - 0.1, pushed[2]}, forward_orientation(), kClosed, fast, 0.03));
+      w.push_back(waypoint({pushed[0], pushed[1] - 0.1, pushed[2]}, forward_orientation(), kClosed, fast, kBackingOff));
       break;
     }
     case KitchenSubtask::SlideCabinet: {
@@ -176,10 +185,10 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       const Vec3 slid = {handle[0] + travel, in[1], in[2]};
       w.push_back(waypoint(front, forward_orientation(), kOpen, fast, kPassing));
       w.push_back(waypoint(in, forward_orientation(), kOpen, slow, 0.01, 30));
-      w.push_back(waypoint(in, forward_orientation(), 0.012, slow, 1.0, 30, 4));
+      w.push_back(waypoint(in, forward_orientation(), 0.012, slow, 1.0, 30, kGripping - 1));
       w.push_back(manipulation(waypoint(slid, forward_orientation(), 0.012, slow, 0.015, 60)));
-      w.push_back(waypoint(slid, forward_orientation(), kOpen, slow, 1.0, 30, 3));
-      w.push_back(waypoint({slid[0], slid[1] - 0.12, slid[2]}, forward_orientation(), kOpen, fast, 0.03));
+      w.push_back(waypoint(slid, forward_orientation(), kOpen, slow, 1.0, 30, kLettingGo));
+      w.push_back(waypoint({slid[0], slid[1] - 0.12, slid[2]}, forward_orientation(), kOpen, fast, kBackingOff));
       break;
     }
     case KitchenSubtask::HingeCabinet: {
@@ -236,7 +245,7 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       const Vec3 in = add(grip, scaled(d0, -0.025));
       w.push_back(waypoint(front, yawed(yaw_at(angle)), kOpen, fast, kPassing));
       w.push_back(waypoint(in, yawed(yaw_at(angle)), kOpen, slow, 0.01, 30));
-      w.push_back(waypoint(in, yawed(yaw_at(angle)), kClosed, slow, 1.0, 30, 5));
+      w.push_back(waypoint(in, yawed(yaw_at(angle)), kClosed, slow, 1.0, 30, kGripping));
       const int pieces = 8;
       Vec3 last = in;
       for (int k = 1; k <= pieces; ++k) {
@@ -244,8 +253,8 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
         last = add(turned_about(grip, anchor, a - angle), scaled(approach(a), -0.025));
         w.push_back(manipulation(waypoint(last, yawed(yaw_at(a)), kClosed, slow, 0.03, 25)));
       }
-      w.push_back(waypoint(last, yawed(yaw_at(goal)), kOpen, slow, 1.0, 30, 3));
-      w.push_back(waypoint(add(last, scaled(approach(goal), -0.12)), yawed(yaw_at(goal)), kOpen, fast, 0.03));
+      w.push_back(waypoint(last, yawed(yaw_at(goal)), kOpen, slow, 1.0, 30, kLettingGo));
+      w.push_back(waypoint(add(last, scaled(approach(goal), -0.12)), yawed(yaw_at(goal)), kOpen, fast, kBackingOff));
       break;
     }
     case KitchenSubtask::Kettle: {
@@ -264,19 +273,20 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       const Vec3 in = add(handle, scaled(down, -0.02));
       w.push_back(waypoint(above, grasp, 0.04, fast, kPassing));
       w.push_back(waypoint(in, grasp, 0.04, slow, 0.01, 30));
-      w.push_back(waypoint(in, grasp, kClosed, slow, 1.0, 30, 5));
+      w.push_back(waypoint(in, grasp, kClosed, slow, 1.0, 30, kGripping));
       w.push_back(waypoint(add(in, lift), grasp, kClosed, slow, 0.02, 30));
       w.push_back(waypoint(add(place, lift), grasp, kClosed, slow, 0.02, 60));
       w.push_back(waypoint(place, grasp, kClosed, slow, 0.015, 30, 2));
-      w.push_back(waypoint(place, grasp, 0.04, slow, 1.0, 30, 3));
-      w.push_back(waypoint(add(place, scaled(down, -0.14)), grasp, 0.04, fast, 0.03));
+      w.push_back(waypoint(place, grasp, 0.04, slow, 1.0, 30, kLettingGo));
+      w.push_back(waypoint(add(place, scaled(down, -0.14)), grasp, 0.04, fast, kBackingOff));
       break;
     }
   }
   const Vec3 from = env.end_effector_position(), to = w.front().pose.position;
   if (distance(from, to) > 0.25) {
     const Vec3 middle = add(scaled(add(from, to), 0.5), scaled(jitter(), 3.0));
-    w.insert(w.begin(), waypoint(middle, via_orientation, w.front().pose.finger, fast, 0.15));
+    const bool in_the_open = id == KitchenSubtask::Microwave || id == KitchenSubtask::HingeCabinet;
+    w.insert(w.begin(), waypoint(middle, via_orientation, w.front().pose.finger, fast, in_the_open ? kHalfWayInTheOpen : kHalfWay));
   }
   return w;
 }

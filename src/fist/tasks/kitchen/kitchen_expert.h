@@ -21,8 +21,8 @@ class Kitchen;
 struct KitchenExpertOptions {
   double speed_low = 0.7, speed_high = 1.3;  // the episode's speed factor is drawn in this range
   double jitter = 0.012;                      // metres: approach waypoints are shifted by up to this
-  double pause_probability = 0.15;            // chance of a pause after a waypoint
-  int pause_max = 4;                          // steps
+  double pause_probability = 0.08;            // chance of a pause after a waypoint
+  int pause_max = 3;                          // steps
   double action_noise = 0.03;                 // N(0, sd^2) added to every action element
   int retries = 2;                            // a sub-task that did not complete is tried again (times)
 };

@@ -69,8 +69,8 @@ class KitchenPipelineTask final : public Task {
     b.eval_starts = 1;
     b.eval_runs = 10;
     const int episodes = kitchen_episodes_per_combination(name);
-    // (About 265 rows an episode: the data stage's progress line counts them.)
-    b.transitions = static_cast<int64_t>(episodes) * combinations(name) * 265;
+    // (About 230 rows an episode: the data stage's progress line counts them.)
+    b.transitions = static_cast<int64_t>(episodes) * combinations(name) * 230;
     b.data = "offline data of " + std::to_string(episodes) + " expert episode" + (episodes == 1 ? "" : "s") + " of each of " +
              std::to_string(combinations(name)) + " sub-task combinations, less those that touch the task's excluded one";
     if (name == "paper") {
@@ -95,6 +95,9 @@ class KitchenPipelineTask final : public Task {
   SkillTrainingConfig skill_pretraining(const Budget& budget) const override {
     SkillTrainingConfig c = SkillTrainingConfig::kitchen_preset();
     c.model.with_state_prior = true;  // SPiRL's prior beside FIST's inverse model, as PointMaze's
+    // Goal-BC, which takes this clip, diverges without one: its Gaussian's NLL (249 at the start)
+    // turned NaN within 5 of RAdam's first, unscaled steps, even on the smoke data.
+    c.grad_clip_norm = 10;
     c.steps = budget.skill_steps;
     return c;
   }

@@ -77,12 +77,19 @@ TEST(KitchenTask, EpisodesDrawTheirOwnNoiseWhateverTheBatchAndThreads) {
 
 // Every stage of the pipeline on the smoke budget, from the expert's data to FIST's evaluation
 // from D4RL's reset: the files are written, the pretraining data never completes the excluded
-// sub-task (the top burner), and the sub-task count lies in 0..4.
+// sub-task (the top burner), and the sub-task count lies in 0..4. Goal-BC runs beside it: without
+// the task's gradient clip its pretraining turned NaN within 5 steps on this data.
 TEST(KitchenTask, RunsTaskOneEndToEnd) {
   KITCHEN_MODEL_OR_SKIP(model);
   const auto task = make_kitchen_task(tiny_config());
-  const ReproductionOptions o = smoke_options(*task, "kitchen_smoke");
+  ReproductionOptions o = smoke_options(*task, "kitchen_smoke");
+  o.methods = {"fist", "goal-bc"};
   const VariantResult r = reproduce_variant(*task, o);
+  const MethodResult* goal_bc = r.find("goal-bc");
+  ASSERT_NE(goal_bc, nullptr);
+  const double goal_bc_subtasks = goal_bc->per_seed.front().at(0).metrics.at(0).mean;
+  EXPECT_GE(goal_bc_subtasks, 0.0);
+  EXPECT_LE(goal_bc_subtasks, 4.0);
   for (const char* f : {"data.h5", "demos.h5", "result.json", "fist/seed0/eval.json", "fist/seed0/rollouts.png"})
     EXPECT_TRUE(std::filesystem::exists(r.directory + "/" + f)) << f;
   const MethodResult* fist = r.find("fist");
