@@ -19,8 +19,7 @@ struct DataParallelSettings {
 // The settings the environment gives (FIST_DIST_TIMEOUT: seconds; FIST_DIST_BATCHNORM: global or
 // local); world_size 1 when WORLD_SIZE is unset or 1. In a Slurm step with MASTER_ADDR (and
 // MASTER_PORT) set, SLURM_NTASKS, SLURM_PROCID and SLURM_LOCALID stand in for WORLD_SIZE, RANK and
-// LOCAL_RANK where those are unset. A malformed or missing variable is an error
-// naming it.
+// LOCAL_RANK where those are unset. A malformed or missing variable is an error naming it.
 DataParallelSettings data_parallel_settings_from_environment();
 
 }  // namespace fist

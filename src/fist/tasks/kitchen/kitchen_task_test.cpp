@@ -85,19 +85,16 @@ TEST(KitchenTask, RunsTaskOneEndToEnd) {
   ReproductionOptions o = smoke_options(*task, "kitchen_smoke");
   o.methods = {"fist", "goal-bc"};
   const VariantResult r = reproduce_variant(*task, o);
-  const MethodResult* goal_bc = r.find("goal-bc");
-  ASSERT_NE(goal_bc, nullptr);
-  const double goal_bc_subtasks = goal_bc->per_seed.front().at(0).metrics.at(0).mean;
-  EXPECT_GE(goal_bc_subtasks, 0.0);
-  EXPECT_LE(goal_bc_subtasks, 4.0);
   for (const char* f : {"data.h5", "demos.h5", "result.json", "fist/seed0/eval.json", "fist/seed0/rollouts.png"})
     EXPECT_TRUE(std::filesystem::exists(r.directory + "/" + f)) << f;
-  const MethodResult* fist = r.find("fist");
-  ASSERT_NE(fist, nullptr);
-  EXPECT_EQ(fist->per_seed.front().at(0).episodes, 2);  // one start (the reset), 2 runs
-  const double subtasks = fist->per_seed.front().at(0).metrics.at(0).mean;
-  EXPECT_GE(subtasks, 0.0);
-  EXPECT_LE(subtasks, 4.0);
+  for (const char* name : {"fist", "goal-bc"}) {
+    const MethodResult* method = r.find(name);
+    ASSERT_NE(method, nullptr) << name;
+    EXPECT_EQ(method->per_seed.front().at(0).episodes, 2) << name;  // one start (the reset), 2 runs
+    const double subtasks = method->per_seed.front().at(0).metrics.at(0).mean;
+    EXPECT_GE(subtasks, 0.0) << name;
+    EXPECT_LE(subtasks, 4.0) << name;
+  }
 
   const Dataset data = read_dataset(r.directory + "/data.h5");
   const auto summaries = summarize_kitchen_episodes(data, "data.h5");
