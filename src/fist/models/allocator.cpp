@@ -1,5 +1,7 @@
 #include "fist/models/allocator.h"
 
+#include <cstdlib>  // defines __GLIBC__ where glibc is the C library; the test below needs it first
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
