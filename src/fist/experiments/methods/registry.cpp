@@ -12,6 +12,7 @@ const std::vector<Method>& generic_methods() {
       bc_method(),
       goal_bc_method(),
       fist_euclidean_method(),
+      fist_mean_z_method(),
       spirl_closest_method(),
       spirl_h_steps_method(),
       fist_no_finetune_method(),
