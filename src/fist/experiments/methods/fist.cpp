@@ -106,9 +106,9 @@ Method fist_euclidean_method() {
                       [](FistPolicyOptions& o) { o.distance = LookupDistance::Euclidean; });
 }
 
-// The mean instead of a sample: a sampled z is a skill the inverse model thinks less likely, and
-// on Kitchen task 1 (60,000 pretraining steps, 150 fine-tuning epochs) the mean scored 3.63 of 4
-// against 3.20 sampled on the same 30 episodes' seed.
+// The mean instead of a sample: a sampled z is a skill the inverse model thinks less likely. On
+// one seed of Kitchen task 1 the mean scored 3.63 of 4 against 3.20 sampled (30 episodes); over
+// the four tasks' 3 seeds the two were within the seeds' spread (README, Kitchen).
 Method fist_mean_z_method() {
   return fist_variant("fist-mean-z", "FIST with z the inverse model's mean instead of a sample (beyond the paper)",
                       [](FistPolicyOptions& o) { o.sample_z = false; });
