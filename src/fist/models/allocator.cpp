@@ -1,6 +1,6 @@
 #include "fist/models/allocator.h"
 
-#include <cstdlib>  // defines __GLIBC__ where glibc is the C library; the test below needs it first
+#include <cstdlib>  // defines __GLIBC__ where glibc is the C library, which the #if below tests
 
 #if defined(__GLIBC__)
 #include <malloc.h>
