@@ -148,13 +148,17 @@ void merge_earlier_methods(const Task& task, const std::vector<std::string>& ord
   std::string why;
   try {
     const auto previous = nlohmann::json::parse(read_text_file(path));
-    if (previous.value("budget", "") == result.budget && previous.value("seed", uint64_t{0}) == result.seed &&
-        previous.value("finetune", "all") == result.finetune && previous.value("task", "") == result.task) {
+    // The budget by its numbers as well as its name: a budget whose steps or epochs changed between
+    // builds trains other models.
+    const std::string previous_budget = previous.contains("budget_settings") ? previous["budget_settings"].dump() : "";
+    if (previous.value("budget", "") == result.budget && previous_budget == result.budget_settings &&
+        previous.value("seed", uint64_t{0}) == result.seed && previous.value("finetune", "all") == result.finetune &&
+        previous.value("task", "") == result.task) {
       const VariantResult earlier = read_result(task, order, path);
       for (const auto& m : earlier.methods)
         if (!result.find(m.method)) result.methods.push_back(m);
     } else {
-      why = "written by a run of other settings (task, budget, seed or fine-tuning)";
+      why = "written by a run of other settings (task, budget or its numbers, seed or fine-tuning)";
     }
   } catch (const nlohmann::json::exception& e) {
     why = std::string("unreadable (") + e.what() + ")";
@@ -206,6 +210,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   for (const auto& m : metrics) result.metrics.push_back(m.name);
   result.directory = out_dir;
   result.budget = o.budget.name;
+  result.budget_settings = budget_settings_json(o.budget);
   result.finetune = o.finetune;
   result.seed = o.seed;
   auto stage = [&](const std::string& name, const std::function<bool()>& run) {

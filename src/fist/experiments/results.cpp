@@ -83,7 +83,9 @@ std::string result_json(const VariantResult& r) {
                             {"seed", r.seed},           {"finetune", r.finetune},   {"protocols", r.protocols},
                             {"metrics", r.metrics},     {"methods", methods},       {"reference", reference},
                             {"stages", stages},         {"wall_seconds", r.wall_seconds}};
-  return j.dump(2) + "\n";
+  nlohmann::json out = j;
+  if (!r.budget_settings.empty()) out["budget_settings"] = nlohmann::json::parse(r.budget_settings);
+  return out.dump(2) + "\n";
 }
 
 VariantResult read_result(const Task& task, const std::vector<std::string>& order, const std::string& path) {
@@ -98,6 +100,7 @@ VariantResult read_result(const Task& task, const std::vector<std::string>& orde
     r.directory = std::filesystem::path(path).parent_path().string();
     r.budget = j.at("budget").get<std::string>();
     r.finetune = j.value("finetune", "all");
+    if (j.contains("budget_settings")) r.budget_settings = j.at("budget_settings").dump();
     r.seed = j.at("seed").get<uint64_t>();
     // The task's protocols and metrics, in its order; each must be in the file.
     const auto has = [](const nlohmann::json& list, const std::string& name) {

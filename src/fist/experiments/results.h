@@ -47,6 +47,7 @@ struct VariantResult {
   double wall_seconds = 0;
   std::string directory;  // where result.json and <method>/seed<k>/ are
   std::string budget, finetune = "all";
+  std::string budget_settings;  // budget_settings_json of the run's budget ("" in files older than it)
   uint64_t seed = 0;
 
   const MethodResult* find(const std::string& method) const;

@@ -2,9 +2,23 @@
 
 #include <algorithm>
 
+#include <nlohmann/json.hpp>
+
 #include "fist/common/error.h"
 
 namespace fist {
+
+std::string budget_settings_json(const Budget& b) {
+  return nlohmann::json{{"transitions", b.transitions},
+                        {"skill_steps", b.skill_steps},
+                        {"distance_steps", b.distance_steps},
+                        {"finetune_epochs", b.finetune_epochs},
+                        {"distance_finetune_steps", b.distance_finetune_steps},
+                        {"eval_starts", b.eval_starts},
+                        {"eval_runs", b.eval_runs},
+                        {"max_steps", b.max_steps}}
+      .dump();
+}
 
 void Task::check_variant(const std::string& variant) const {
   const auto known = variants();

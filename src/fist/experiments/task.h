@@ -39,6 +39,10 @@ struct Budget {
   int max_steps = 2000;               // episode cap
 };
 
+// The budget's numbers as one JSON object (the name and wording left out): what a result file
+// records so that results of an earlier build's budget of the same name are not merged with this one's.
+std::string budget_settings_json(const Budget& budget);
+
 // A set of start states the task evaluates from ("random": drawn from the seed; "demos": the
 // demonstrations' own first states).
 struct EvaluationProtocol {

@@ -181,6 +181,17 @@ TEST(PointMazeTask, LaterRunsAddMethodsAndFinetuneModesKeepApart) {
   const auto reseeded = reproduce_variant(paper_task(), o);
   EXPECT_EQ(reseeded.methods.size(), 1u);
   EXPECT_EQ(read_result(paper_task(), order, first.directory + "/result.replaced.json").methods.size(), 2u);
+
+  o.budget.finetune_epochs += 1;  // the same budget name with other numbers (a later build's)
+  o.methods = {"spirl"};
+  const auto retuned = reproduce_variant(paper_task(), o);
+  ASSERT_EQ(retuned.methods.size(), 1u);
+  EXPECT_EQ(retuned.methods[0].method, "spirl");
+  const auto aside = read_result(paper_task(), order, first.directory + "/result.replaced.json");
+  ASSERT_EQ(aside.methods.size(), 1u);
+  EXPECT_EQ(aside.methods[0].method, "fist");
+  EXPECT_EQ(read_result(paper_task(), order, first.directory + "/result.json").budget_settings,
+            budget_settings_json(o.budget));
   const std::string missing = o.work_dir + "/nowhere/result.json";
   EXPECT_NE(error_of([&] { read_result(paper_task(), order, missing); }).find(missing), std::string::npos);
   std::filesystem::remove_all(o.work_dir);
