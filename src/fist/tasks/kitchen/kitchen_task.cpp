@@ -74,10 +74,10 @@ class KitchenPipelineTask final : public Task {
     b.data = "offline data of " + std::to_string(episodes) + " expert episode" + (episodes == 1 ? "" : "s") + " of each of " +
              std::to_string(combinations(name)) + " sub-task combinations, less those that touch the task's excluded one";
     if (name == "paper") {
-      // Three times the 20,000 steps and the paper's 50 epochs: on task 1 (seed 0, 30 episodes)
-      // those scored 1.63 of 4, 60,000 and 150 scored 3.20 (docs/design.md, Kitchen reproduction).
+      // Three times the 20,000 steps and eight times the paper's 50 epochs: the sub-task only the
+      // demos show needs the longer fine-tuning (docs/design.md, Kitchen reproduction).
       b.skill_steps = 60000;
-      b.finetune_epochs = 150;
+      b.finetune_epochs = 400;
       b.distance_steps = 10000;
       b.distance_finetune_steps = 2000;
     } else if (name == "quick") {
