@@ -60,6 +60,7 @@ void declare_skill_options(Args& args) {
       .option("threads", "", "torch threads (default 1; results are bit-reproducible on 1)")
       .option("optimizer", "", "radam (the authors' code, default) or adam")
       .option("lr", "", "learning rate (default 0.001)")
+      .option("lr-schedule", "", "constant (default) or cosine (falls to 0 over the run's steps)")
       .option("grad-clip", "", "clip the gradients' global norm to this before each step (default 0: never)")
       .option("validation", "", "fraction of the data held out for validation (default 0: none)")
       .option("validate-every", "", "steps between validation passes (default 500)")
@@ -84,6 +85,7 @@ void apply_skill_flags(const Args& args, SkillTrainingConfig& c) {
   if (args.given("threads")) c.threads = static_cast<int>(positive(args, "threads"));
   if (args.given("optimizer")) c.optimizer = args.str("optimizer");
   if (args.given("lr")) c.learning_rate = args.number("lr");
+  if (args.given("lr-schedule")) c.lr_schedule = args.str("lr-schedule");
   if (args.given("grad-clip")) c.grad_clip_norm = args.number("grad-clip");
   if (args.given("validation")) c.validation_fraction = args.number("validation");
   if (args.given("validate-every")) c.validate_every = positive(args, "validate-every");

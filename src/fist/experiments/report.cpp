@@ -102,7 +102,9 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
         (budget.data.empty() ? std::to_string(budget.transitions) + " offline transitions" : budget.data) + ", " +
         std::to_string(budget.skill_steps) + " skill pretraining steps, " + std::to_string(budget.distance_steps) +
         " distance steps, fine-tuning " + std::to_string(static_cast<int>(budget.finetune_epochs)) +
-        " epochs over the demos' windows (batch 128); every start runs " + std::to_string(budget.eval_runs) +
+        " epochs over the demos' windows (batch 128" +
+        (budget.finetune_lr_schedule == "cosine" ? std::string(", the rate annealed to 0 along a cosine") : std::string()) +
+        "); every start runs " + std::to_string(budget.eval_runs) +
         " times, capped at " + std::to_string(budget.max_steps) + " steps. ";
   bool drawn = false;
   for (const auto& p : protocols) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "fist/common/error.h"
+#include "fist/experiments/task.h"
 
 #include "fist/tasks/pointmaze/pointmaze_task.h"
 
@@ -83,6 +84,20 @@ TEST(Report, UnknownProtocolIsNamed) {
               std::string::npos)
         << e.what();
   }
+}
+
+// A budget's settings (what a result file records to tell budgets of one name apart) name the
+// fine-tuning's rate schedule only when it is not constant, so that files written before the
+// setting existed still match their budget; another schedule is another budget.
+TEST(BudgetSettings, NameTheFineTuningScheduleOnlyWhenNotConstant) {
+  Budget b;
+  b.name = "paper";
+  const std::string constant = budget_settings_json(b);
+  EXPECT_EQ(constant.find("finetune_lr_schedule"), std::string::npos) << constant;
+  b.finetune_lr_schedule = "cosine";
+  const std::string cosine = budget_settings_json(b);
+  EXPECT_NE(cosine.find("\"finetune_lr_schedule\":\"cosine\""), std::string::npos) << cosine;
+  EXPECT_NE(cosine, constant);
 }
 
 }  // namespace fist

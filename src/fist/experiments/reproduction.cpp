@@ -69,6 +69,7 @@ class VariantContext final : public MethodContext {
     tune.batch_size = 128;
     tune.steps = 0;
     tune.epochs = o_.budget.finetune_epochs;
+    tune.lr_schedule = o_.budget.finetune_lr_schedule;
     tune.finetune = o_.finetune;
     tune.seed = seed_;
     return tune;

@@ -9,15 +9,17 @@
 namespace fist {
 
 std::string budget_settings_json(const Budget& b) {
-  return nlohmann::json{{"transitions", b.transitions},
+  nlohmann::json j{{"transitions", b.transitions},
                         {"skill_steps", b.skill_steps},
                         {"distance_steps", b.distance_steps},
                         {"finetune_epochs", b.finetune_epochs},
                         {"distance_finetune_steps", b.distance_finetune_steps},
                         {"eval_starts", b.eval_starts},
                         {"eval_runs", b.eval_runs},
-                        {"max_steps", b.max_steps}}
-      .dump();
+                        {"max_steps", b.max_steps}};
+  // Only when not constant, so that result files written before the setting existed still match.
+  if (b.finetune_lr_schedule != "constant") j["finetune_lr_schedule"] = b.finetune_lr_schedule;
+  return j.dump();
 }
 
 void Task::check_variant(const std::string& variant) const {

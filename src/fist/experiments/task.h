@@ -34,6 +34,7 @@ struct Budget {
   int64_t skill_steps = 0;            // skill pretraining steps
   int64_t distance_steps = 0;         // distance pretraining steps
   double finetune_epochs = 50;        // skill fine-tuning over the demos' windows
+  std::string finetune_lr_schedule = "constant";  // of every fine-tuning over the demos: "constant" | "cosine"
   int64_t distance_finetune_steps = 0;
   int eval_starts = 50, eval_runs = 5;  // a drawn protocol's starts per evaluation seed; runs of each start
   int max_steps = 2000;               // episode cap

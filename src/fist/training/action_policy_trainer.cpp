@@ -25,6 +25,8 @@ void ActionTrainingConfig::validate() const {
   if (batch_size < 2) throw Error("action policy training: batch_size must be >= 2 (BatchNorm)");
   if (steps < 1 && epochs <= 0) throw Error("action policy training: steps or epochs must be positive");
   if (!(learning_rate > 0)) throw Error("action policy training: learning_rate must be positive");
+  if (lr_schedule != "constant" && lr_schedule != "cosine")
+    throw Error("action policy training: lr_schedule must be constant or cosine, got '" + lr_schedule + "'");
   if (checkpoint_every < 1 || log_every < 1) throw Error("action policy training: checkpoint_every and log_every must be >= 1");
   if (!(grad_clip_norm >= 0) || !std::isfinite(grad_clip_norm))
     throw Error("action policy training: grad_clip_norm must be >= 0 (0: no clipping), got " + std::to_string(grad_clip_norm));
@@ -38,6 +40,7 @@ std::string to_json(const ActionTrainingConfig& c) {
   j["steps"] = c.steps;
   j["epochs"] = c.epochs;
   j["learning_rate"] = c.learning_rate;
+  if (c.lr_schedule != "constant") j["lr_schedule"] = c.lr_schedule;  // only when set: older runs keep their keys
   j["seed"] = c.seed;
   j["checkpoint_every"] = c.checkpoint_every;
   j["log_every"] = c.log_every;
@@ -110,6 +113,7 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
       training_loop_spec(config, "train action policy (" + out_dir + ")",
                          finetuning ? "finetune policy" : "train policy", hooks);
   spec.grad_clip_norm = config.grad_clip_norm;
+  if (config.lr_schedule == "cosine") spec.cosine_lr = config.learning_rate;
   spec.parallel = parallel.get();
   const int64_t S = data.observation_dim(), A = data.action_dim(), H = config.horizon, B = config.batch_size * world;
   std::vector<float> windows_s(static_cast<size_t>(B * sampler.state_floats()));

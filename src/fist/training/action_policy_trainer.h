@@ -20,6 +20,7 @@ struct ActionTrainingConfig {
   int64_t steps = 5000;
   double epochs = 0;         // if > 0, steps = ceil(epochs * windows / batch_size)
   double learning_rate = 1e-3;
+  std::string lr_schedule = "constant";  // "constant" | "cosine" (SkillTrainingConfig's)
   uint64_t seed = 0;
   int64_t checkpoint_every = 500, log_every = 50;
   int threads = 1;

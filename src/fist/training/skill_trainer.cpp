@@ -218,6 +218,7 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
       training_loop_spec(config, "train skills (" + out_dir + ")",
                          finetuning ? "finetune skills" : "train skills", hooks);
   spec.grad_clip_norm = config.grad_clip_norm;
+  if (config.lr_schedule == "cosine") spec.cosine_lr = config.learning_rate;
   spec.parallel = parallel.get();
   if (validation_sampler) {
     spec.validate_every = config.validate_every;

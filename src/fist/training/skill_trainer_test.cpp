@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -467,4 +468,57 @@ TEST(TrainingConfig, InverseGoalDimsAreWrittenOnlyWhenSet) {
   EXPECT_EQ(skill_training_config_from_json(to_json(c), "c.json").model.inverse_goal_dims, 2);
 }
 
+}  // namespace fist
+
+namespace fist {
+namespace {
+
+// A cosine schedule sets step s's rate to lr (1 + cos(pi (s - 1) / steps)) / 2: plain SGD (rate as
+// set) on a loss of gradient 1 moves the parameter by exactly that rate at each step.
+TEST(TrainingLoop, CosineScheduleSetsEachStepsRate) {
+  torch::Tensor p = torch::zeros({1}, torch::kFloat64).set_requires_grad(true);
+  torch::optim::SGD sgd({p}, torch::optim::SGDOptions(123.0));  // overridden by the schedule
+  TrainingLoopSpec spec;
+  spec.what = "schedule test";
+  spec.steps = 4;
+  spec.cosine_lr = 0.8;
+  const double expected[] = {0.8, 0.8 * (1 + std::cos(M_PI / 4)) / 2, 0.4, 0.8 * (1 + std::cos(3 * M_PI / 4)) / 2};
+  for (int64_t step = 1; step <= 4; ++step) {
+    const double before = p.item<double>();
+    const torch::Tensor loss = p.sum();
+    apply_step({{"loss", loss.item<double>()}}, step, spec, loss, {p}, sgd);
+    EXPECT_NEAR(before - p.item<double>(), expected[step - 1], 1e-12) << "step " << step;
+  }
+}
+
+// A killed cosine run resumes on the same schedule (the rate is a function of the step), ending with
+// the uninterrupted run's parameters; its log shows the rate falling toward 0.
+TEST(SkillTrainer, CosineRunResumesOnTheSameSchedule) {
+  auto config = small_config();
+  config.lr_schedule = "cosine";
+  const std::string straight = fresh_dir("cosine_straight"), resumed = fresh_dir("cosine_resumed");
+  const auto a = train_skills(maze_data(), config, straight);
+  TrainingHooks kill;
+  kill.stop_after_step = 13;
+  train_skills(maze_data(), config, resumed, "", kill);
+  const auto b = train_skills(maze_data(), config, resumed);
+  expect_same_tensors(*load_skill_model(a.model_path), *load_skill_model(b.model_path));
+  const auto log = read_log(straight);
+  ASSERT_GE(log.size(), 2u);
+  EXPECT_LT(log.back()["lr"].get<double>(), 0.01 * config.learning_rate);
+  EXPECT_GT(log.front()["lr"].get<double>(), 0.9 * config.learning_rate);
+}
+
+// The schedule is written into a run's settings only when not constant (older runs keep their keys);
+// an unknown one is refused naming the key and the value.
+TEST(TrainingConfig, LearningRateScheduleIsWrittenOnlyWhenNotConstant) {
+  SkillTrainingConfig c;
+  EXPECT_EQ(to_json(c).find("lr_schedule"), std::string::npos);
+  c.lr_schedule = "cosine";
+  EXPECT_EQ(skill_training_config_from_json(to_json(c), "c.json").lr_schedule, "cosine");
+  expect_error([] { skill_training_config_from_json(R"({"lr_schedule": "step"})", "bad.json"); },
+               {"bad.json", "lr_schedule", "'step'"});
+}
+
+}  // namespace
 }  // namespace fist

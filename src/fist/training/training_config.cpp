@@ -246,6 +246,8 @@ void SkillTrainingConfig::validate() const {
   require(optimizer == "radam" || optimizer == "adam", p + "optimizer must be radam or adam, got '" + optimizer + "'");
   require(learning_rate > 0 && std::isfinite(learning_rate),
           p + "learning_rate must be > 0, got " + std::to_string(learning_rate));
+  require(lr_schedule == "constant" || lr_schedule == "cosine",
+          p + "lr_schedule must be constant or cosine, got '" + lr_schedule + "'");
   require(validation_fraction >= 0 && validation_fraction < 1,
           p + "validation_fraction must lie in [0, 1), got " + std::to_string(validation_fraction));
   require(validate_every >= 1 && checkpoint_every >= 1 && log_every >= 1,
@@ -283,6 +285,8 @@ std::string to_json(const SkillTrainingConfig& c) {
   j["epochs"] = c.epochs;
   j["optimizer"] = c.optimizer;
   j["learning_rate"] = c.learning_rate;
+  // Written only when not constant, so that the settings (and cache keys) of runs without it stay as they were.
+  if (c.lr_schedule != "constant") j["lr_schedule"] = c.lr_schedule;
   j["seed"] = c.seed;
   j["validation_fraction"] = c.validation_fraction;
   j["validate_every"] = c.validate_every;
@@ -344,6 +348,7 @@ SkillTrainingConfig skill_training_config_from_json(const std::string& text, con
   r.number("epochs", c.epochs);
   r.string("optimizer", c.optimizer);
   r.number("learning_rate", c.learning_rate);
+  r.string("lr_schedule", c.lr_schedule);
   r.integer("seed", c.seed);
   r.number("validation_fraction", c.validation_fraction);
   r.integer("validate_every", c.validate_every);

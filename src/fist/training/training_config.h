@@ -26,6 +26,9 @@ struct SkillTrainingConfig {
   double epochs = 0;                 // if > 0, steps = ceil(epochs * windows / batch_size)
   std::string optimizer = "radam";   // "radam" | "adam"
   double learning_rate = 1e-3;
+  // "constant" | "cosine": the rate falls from learning_rate to 0 along a half cosine over the
+  // run's steps, so that the last weights are not wherever the last full-rate step left them.
+  std::string lr_schedule = "constant";
   uint64_t seed = 0;
   double validation_fraction = 0.0;  // 0: no validation split
   int64_t validate_every = 500, checkpoint_every = 500, log_every = 50;

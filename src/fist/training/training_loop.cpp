@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 
 #include "fist/common/atomic_file.h"
@@ -42,6 +44,11 @@ LoopValues apply_step(LoopValues values, int64_t step, const TrainingLoopSpec& s
   loss.backward();
   if (spec.parallel) spec.parallel->average_gradients(trainable);
   if (spec.grad_clip_norm > 0) torch::nn::utils::clip_grad_norm_(trainable, spec.grad_clip_norm);
+  if (spec.cosine_lr > 0) {
+    const double progress = static_cast<double>(step - 1) / static_cast<double>(std::max<int64_t>(spec.steps, 1));
+    const double lr = spec.cosine_lr * 0.5 * (1.0 + std::cos(M_PI * progress));
+    for (auto& group : optimizer.param_groups()) group.options().set_lr(lr);
+  }
   optimizer.step();
   return values;
 }

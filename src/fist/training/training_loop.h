@@ -42,6 +42,9 @@ struct TrainingLoopSpec {
   bool progress = true;
   int64_t stop_after_step = 0;   // TrainingHooks::stop_after_step
   double grad_clip_norm = 0;     // > 0: the gradients' global norm is clipped to this before each step
+  // > 0: the rate of step s (1-based) is set to cosine_lr x (1 + cos(pi (s - 1) / steps)) / 2 before
+  // it, so that a resumed run continues the same schedule (0: the optimiser's own rate throughout).
+  double cosine_lr = 0;
   // Optional held-out pass, every validate_every steps and at the end: its values are logged as a
   // {"kind": "validation"} line and kept as the run's last validation metrics.
   int64_t validate_every = 0;

@@ -27,6 +27,7 @@ Method action_method(std::string name, std::string description, bool goal_condit
             ActionTrainingConfig tune = pre;
             tune.batch_size = skills.batch_size;
             tune.epochs = skills.epochs;
+            tune.lr_schedule = skills.lr_schedule;
             tune.seed = c.seed();
             const TrainingResult f = c.stage(kind + " fine-tuning", [&] {
               return train_action_policy(c.demos(), tune, c.stage_dir(kind + "_finetuned", to_json(tune), p.model_path),

@@ -78,6 +78,10 @@ class KitchenPipelineTask final : public Task {
       // demos show needs the longer fine-tuning (docs/design.md, Kitchen reproduction).
       b.skill_steps = 60000;
       b.finetune_epochs = 400;
+      // At a constant rate the last weights are wherever the last full-rate step left them, and
+      // fine-tuning seeds of one pretrained model scored 0.3 to 3.9; annealed, the spread closes
+      // (docs/design.md, Kitchen reproduction).
+      b.finetune_lr_schedule = "cosine";
       b.distance_steps = 10000;
       b.distance_finetune_steps = 2000;
     } else if (name == "quick") {
