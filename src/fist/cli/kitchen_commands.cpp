@@ -67,9 +67,13 @@ int expert_command(const Argv& argv) {
       .option("episodes", "100", "episodes per task")
       .option("seed", "0", "random seed (episode e of task k: derive_seed(derive_seed(seed, k), e))")
       .option("within", "280", "steps within which a task counts as done in time")
-      .option("json", "", "write the results here (JSON)");
+      .option("json", "", "write the results here (JSON)")
+      .option("episodes-out", "", "also write the episodes to this HDF5 file in D4RL's kitchen layout (one task only)");
   expert_options(args);
   if (!args.parse(argv)) return 0;
+  const std::string episodes_out = args.str("episodes-out");
+  if (!episodes_out.empty() && args.is_set("combinations"))
+    throw Error("--episodes-out writes one task's episodes; it cannot be combined with --combinations");
   const KitchenEpisodeConfig config = episode_config(args);
   std::vector<KitchenTask> tasks;
   if (args.is_set("combinations"))
@@ -86,6 +90,7 @@ int expert_command(const Argv& argv) {
     Progress progress(kitchen_combination_name(tasks[k]), episodes, "episodes");
     const Dataset data = generate_kitchen_episodes(tasks[k], episodes, derive_seed(args.seed("seed"), k), config, &progress);
     progress.finish();
+    if (!episodes_out.empty()) write_d4rl(episodes_out, data);
     const auto summaries = summarize_kitchen_episodes(data, "expert episodes");
     int64_t in_order = 0, in_time = 0, steps = 0;
     // Steps each sub-task took, counted from the completion of the one before it (from the start

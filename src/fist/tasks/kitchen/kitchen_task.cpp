@@ -65,6 +65,10 @@ class KitchenPipelineTask final : public Task {
     Budget b;
     b.name = name;
     b.max_steps = kEpisodeSteps;
+    // Every fine-tuning's rate falls to 0 along a cosine: at a constant rate the last weights are
+    // wherever the last full-rate steps left them, and fine-tuning seeds of one pretrained model
+    // scored 0.3 to 3.9 of 4 (docs/design.md, Kitchen reproduction).
+    b.finetune_lr_schedule = "cosine";
     // One start (D4RL's reset), ten episodes of it per seed, as the authors evaluate.
     b.eval_starts = 1;
     b.eval_runs = 10;
@@ -78,10 +82,6 @@ class KitchenPipelineTask final : public Task {
       // demos show needs the longer fine-tuning (docs/design.md, Kitchen reproduction).
       b.skill_steps = 60000;
       b.finetune_epochs = 400;
-      // At a constant rate the last weights are wherever the last full-rate step left them, and
-      // fine-tuning seeds of one pretrained model scored 0.3 to 3.9; annealed, the spread closes
-      // (docs/design.md, Kitchen reproduction).
-      b.finetune_lr_schedule = "cosine";
       b.distance_steps = 10000;
       b.distance_finetune_steps = 2000;
     } else if (name == "quick") {
