@@ -19,7 +19,7 @@ class KitchenModel;
 class Progress;
 
 // Bump when a change to the expert or the recorder changes the episodes they write.
-constexpr int kKitchenDataGeneratorVersion = 3;
+constexpr int kKitchenDataGeneratorVersion = 4;
 
 using KitchenTask = std::vector<KitchenSubtask>;
 

@@ -242,7 +242,11 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       };
       const Vec3 d0 = approach(angle);
       const Vec3 front = add(add(grip, scaled(d0, -0.13)), jitter());
-      const Vec3 in = add(grip, scaled(d0, -0.025));
+      // The bar sits 1 cm short of the end-effector point, between the fingers: 2.5 cm short
+      // (fingertips only) the handle slipped out under small action noise; at the point itself
+      // the fingers often met the bar on the way in and pushed the door off the script's arc.
+      const double depth = -0.01;
+      const Vec3 in = add(grip, scaled(d0, depth));
       w.push_back(waypoint(front, yawed(yaw_at(angle)), kOpen, fast, kPassing));
       w.push_back(waypoint(in, yawed(yaw_at(angle)), kOpen, slow, 0.01, 30));
       w.push_back(waypoint(in, yawed(yaw_at(angle)), kClosed, slow, 1.0, 30, kGripping));
@@ -250,7 +254,7 @@ std::vector<KitchenWaypoint> KitchenExpert::script(const Kitchen& env, KitchenSu
       Vec3 last = in;
       for (int k = 1; k <= pieces; ++k) {
         const double a = angle + (goal - angle) * k / pieces;
-        last = add(turned_about(grip, anchor, a - angle), scaled(approach(a), -0.025));
+        last = add(turned_about(grip, anchor, a - angle), scaled(approach(a), depth));
         w.push_back(manipulation(waypoint(last, yawed(yaw_at(a)), kClosed, slow, 0.03, 25)));
       }
       w.push_back(waypoint(last, yawed(yaw_at(goal)), kOpen, slow, 1.0, 30, kLettingGo));
