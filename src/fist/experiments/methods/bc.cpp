@@ -22,7 +22,7 @@ Method action_method(std::string name, std::string description, bool goal_condit
             pre.progress = skills.progress;
             pre.grad_clip_norm = c.skill_pretraining_config().grad_clip_norm;  // the task's, as for its skills
             const TrainingResult p = c.stage(kind + " pretraining", [&] {
-              return train_action_policy(c.data(), pre, c.stage_dir(kind, to_json(pre)));
+              return train_action_policy(c.data(), pre, c.stage_dir(kind, to_json(pre), c.data_key()));
             });
             ActionTrainingConfig tune = pre;
             tune.batch_size = skills.batch_size;
@@ -30,7 +30,7 @@ Method action_method(std::string name, std::string description, bool goal_condit
             tune.lr_schedule = skills.lr_schedule;
             tune.seed = c.seed();
             const TrainingResult f = c.stage(kind + " fine-tuning", [&] {
-              return train_action_policy(c.demos(), tune, c.stage_dir(kind + "_finetuned", to_json(tune), p.model_path),
+              return train_action_policy(c.demos(), tune, c.stage_dir(kind + "_finetuned", to_json(tune), p.model_path + "|" + c.demos_key()),
                                          p.model_path);
             });
             auto policy = load_action_policy(f.model_path);

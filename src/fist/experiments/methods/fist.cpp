@@ -138,12 +138,12 @@ Method fist_no_pretrain_method() {
             // steps train it (300 steps on the Left demos: inverse NLL 13.9 with Adam, 35.1 with RAdam).
             skills.optimizer = "adam";
             const TrainingResult s = c.stage("skills on the demos alone", [&] {
-              return train_skills(c.demos(), skills, c.stage_dir("skills_demos_only", to_json(skills)));
+              return train_skills(c.demos(), skills, c.stage_dir("skills_demos_only", to_json(skills), c.demos_key()));
             });
             DistanceTrainingConfig distance = c.distance_finetune_config();
             distance.demo_fraction = 0;
             const TrainingResult d = c.stage("distance on the demos alone", [&] {
-              return train_distance(c.demos(), nullptr, distance, c.stage_dir("distance_demos_only", to_json(distance)));
+              return train_distance(c.demos(), nullptr, distance, c.stage_dir("distance_demos_only", to_json(distance), c.demos_key()));
             });
             return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, c.demos(), batch_options(c, max_batch)));
           }};

@@ -147,6 +147,24 @@ TEST(PointMazeTask, BaselineAloneTrainsNoSkillModel) {
   std::filesystem::remove_all(o.work_dir);
 }
 
+// The baselines' models are keyed on the data they train on: new data trains them anew instead of
+// failing on the earlier data's run in the same folder.
+TEST(PointMazeTask, BaselinesTrainAnewOnOtherData) {
+  ReproductionOptions o = smoke_options(paper_task(), "left", "repro_bc_other_data");
+  o.methods = {"bc", "goal-bc"};
+  reproduce_variant(paper_task(), o);
+  o.budget.transitions += 500;
+  const auto other = reproduce_variant(paper_task(), o);
+  int pretrained = 0;
+  for (const auto& s : other.stages)
+    if (s.stage == "bc pretraining" || s.stage == "goal_bc pretraining") {
+      EXPECT_FALSE(s.cached) << s.stage;
+      ++pretrained;
+    }
+  EXPECT_EQ(pretrained, 2);
+  std::filesystem::remove_all(o.work_dir);
+}
+
 // Adding a method to a finished comparison runs only that method and keeps the others' results;
 // fine-tuning only the priors writes its results apart from the paper setting's.
 TEST(PointMazeTask, LaterRunsAddMethodsAndFinetuneModesKeepApart) {
