@@ -152,14 +152,18 @@ void merge_earlier_methods(const Task& task, const std::vector<std::string>& ord
     // The budget by its numbers as well as its name: a budget whose steps or epochs changed between
     // builds trains other models.
     const std::string previous_budget = previous.contains("budget_settings") ? previous["budget_settings"].dump() : "";
+    // And by what the methods trained on: regenerated data (a new generator version) or other
+    // demos make other results.
+    const std::string previous_inputs = previous.contains("inputs") ? previous["inputs"].dump() : "";
     if (previous.value("budget", "") == result.budget && previous_budget == result.budget_settings &&
+        previous_inputs == result.inputs &&
         previous.value("seed", uint64_t{0}) == result.seed && previous.value("finetune", "all") == result.finetune &&
         previous.value("task", "") == result.task) {
       const VariantResult earlier = read_result(task, order, path);
       for (const auto& m : earlier.methods)
         if (!result.find(m.method)) result.methods.push_back(m);
     } else {
-      why = "written by a run of other settings (task, budget or its numbers, seed or fine-tuning)";
+      why = "written by a run of other settings (task, budget or its numbers, seed, fine-tuning, data or demos)";
     }
   } catch (const nlohmann::json::exception& e) {
     why = std::string("unreadable (") + e.what() + ")";
@@ -235,6 +239,11 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     task.check_demos(user_demos, o.demos_file);
     demos_key = nlohmann::json{{"file", o.demos_file}, {"content", user_demos_hash}}.dump();
   }
+  const auto as_json = [](const std::string& key) {
+    const auto j = nlohmann::json::parse(key, nullptr, false);
+    return j.is_discarded() ? nlohmann::json(key) : j;
+  };
+  result.inputs = nlohmann::json{{"data", as_json(data_key)}, {"demos", as_json(demos_key)}}.dump();
   stage("offline data", [&] {
     return cached_file_stage(dir + "/data.stage.json", data_path, data_key, [&] {
       Progress p(task.name() + " data", o.budget.transitions, "transitions", o.progress);

@@ -85,6 +85,7 @@ std::string result_json(const VariantResult& r) {
                             {"stages", stages},         {"wall_seconds", r.wall_seconds}};
   nlohmann::json out = j;
   if (!r.budget_settings.empty()) out["budget_settings"] = nlohmann::json::parse(r.budget_settings);
+  if (!r.inputs.empty()) out["inputs"] = nlohmann::json::parse(r.inputs);
   return out.dump(2) + "\n";
 }
 
@@ -101,6 +102,7 @@ VariantResult read_result(const Task& task, const std::vector<std::string>& orde
     r.budget = j.at("budget").get<std::string>();
     r.finetune = j.value("finetune", "all");
     if (j.contains("budget_settings")) r.budget_settings = j.at("budget_settings").dump();
+    if (j.contains("inputs")) r.inputs = j.at("inputs").dump();
     r.seed = j.at("seed").get<uint64_t>();
     // The task's protocols and metrics, in its order; each must be in the file.
     const auto has = [](const nlohmann::json& list, const std::string& name) {

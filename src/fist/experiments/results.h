@@ -48,6 +48,9 @@ struct VariantResult {
   std::string directory;  // where result.json and <method>/seed<k>/ are
   std::string budget, finetune = "all";
   std::string budget_settings;  // budget_settings_json of the run's budget ("" in files older than it)
+  // What the methods trained and were evaluated on, as a JSON object: the data's and the demos'
+  // settings ("" in files older than it). Results of other data or demos are not merged.
+  std::string inputs;
   uint64_t seed = 0;
 
   const MethodResult* find(const std::string& method) const;

@@ -148,20 +148,27 @@ TEST(PointMazeTask, BaselineAloneTrainsNoSkillModel) {
 }
 
 // The baselines' models are keyed on the data they train on: new data trains them anew instead of
-// failing on the earlier data's run in the same folder.
-TEST(PointMazeTask, BaselinesTrainAnewOnOtherData) {
+// failing on the earlier data's run in the same folder, and the earlier data's results are set
+// aside, not merged with the new ones.
+TEST(PointMazeTask, OtherDataTrainsBaselinesAnewAndSetsEarlierResultsAside) {
   ReproductionOptions o = smoke_options(paper_task(), "left", "repro_bc_other_data");
-  o.methods = {"bc", "goal-bc"};
-  reproduce_variant(paper_task(), o);
+  const std::vector<std::string> order = {"bc", "goal-bc"};
+  o.methods = order;
+  const auto first = reproduce_variant(paper_task(), o);
   o.budget.transitions += 500;
+  o.methods = {"goal-bc"};
   const auto other = reproduce_variant(paper_task(), o);
   int pretrained = 0;
   for (const auto& s : other.stages)
-    if (s.stage == "bc pretraining" || s.stage == "goal_bc pretraining") {
-      EXPECT_FALSE(s.cached) << s.stage;
+    if (s.stage == "goal_bc pretraining") {
+      EXPECT_FALSE(s.cached);
       ++pretrained;
     }
-  EXPECT_EQ(pretrained, 2);
+  EXPECT_EQ(pretrained, 1);
+  ASSERT_EQ(other.methods.size(), 1u);
+  EXPECT_EQ(other.methods[0].method, "goal-bc");
+  EXPECT_EQ(read_result(paper_task(), order, first.directory + "/result.replaced.json").methods.size(), 2u);
+  EXPECT_NE(read_result(paper_task(), order, first.directory + "/result.json").inputs, "");
   std::filesystem::remove_all(o.work_dir);
 }
 
