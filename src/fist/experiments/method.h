@@ -52,6 +52,11 @@ class MethodContext {
   // A stage directory for `kind` (e.g. "bc") keyed by the hash of `settings_json` and `parent`.
   virtual std::string stage_dir(const std::string& kind, const std::string& settings_json,
                                 const std::string& parent = "") const = 0;
+  // A fine-tuning stage's directory: keyed by its settings, the model it starts from and the demos.
+  std::string finetune_stage_dir(const std::string& kind, const std::string& settings_json,
+                                 const std::string& start_model) const {
+    return stage_dir(kind, settings_json, start_model + "|" + demos_key());
+  }
 };
 
 struct Method {

@@ -93,7 +93,7 @@ class VariantContext final : public MethodContext {
       const std::string init = pretrained_skills().model_path;
       const SkillTrainingConfig tune = skill_finetune_config();
       ft_ = stage("skill fine-tuning", [&] {
-        return train_skills(demos_, tune, stage_dir("skills_finetuned", to_json(tune), init + "|" + demos_key_), init);
+        return train_skills(demos_, tune, finetune_stage_dir("skills_finetuned", to_json(tune), init), init);
       });
     }
     return *ft_;
@@ -111,7 +111,7 @@ class VariantContext final : public MethodContext {
       const DistanceTrainingConfig tune = distance_finetune_config();
       dft_ = stage("distance fine-tuning", [&] {
         return train_distance(data_, &demos_, tune,
-                              stage_dir("distance_finetuned", to_json(tune), init + "|" + demos_key_), init);
+                              finetune_stage_dir("distance_finetuned", to_json(tune), init), init);
       });
     }
     return *dft_;

@@ -30,7 +30,7 @@ Method action_method(std::string name, std::string description, bool goal_condit
             tune.lr_schedule = skills.lr_schedule;
             tune.seed = c.seed();
             const TrainingResult f = c.stage(kind + " fine-tuning", [&] {
-              return train_action_policy(c.demos(), tune, c.stage_dir(kind + "_finetuned", to_json(tune), p.model_path + "|" + c.demos_key()),
+              return train_action_policy(c.demos(), tune, c.finetune_stage_dir(kind + "_finetuned", to_json(tune), p.model_path),
                                          p.model_path);
             });
             auto policy = load_action_policy(f.model_path);

@@ -91,7 +91,7 @@ Method fist_position_targets_method(int64_t position_dims) {
             tune.model = pre.model;
             const TrainingResult t = c.stage("skill fine-tuning (position targets)", [&] {
               return train_skills(c.demos(), tune,
-                                  c.stage_dir("skills_finetuned", to_json(tune), p.model_path + "|" + c.demos_key()),
+                                  c.finetune_stage_dir("skills_finetuned", to_json(tune), p.model_path),
                                   p.model_path);
             });
             FistPolicyOptions o = batch_options(c, max_batch);
