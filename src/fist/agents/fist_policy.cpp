@@ -90,6 +90,8 @@ void FistPolicy::act_batch(int64_t n, const double* observations, double* action
           float* in = skill_in_.data() + i * (state_dim_ + goal_dim_);
           std::copy(s, s + state_dim_, in);
           std::copy(target, target + goal_dim_, in + state_dim_);
+          if (nets_.goal_relative)
+            for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] -= s[k];
           break;
         }
         case SkillSource::StatePrior:
@@ -118,6 +120,8 @@ void FistPolicy::act_batch_with_targets(int64_t n, const double* observations, c
     float* in = skill_in_.data() + i * (state_dim_ + goal_dim_);
     for (int64_t k = 0; k < state_dim_; ++k) in[k] = static_cast<float>(observations[b * state_dim_ + k]);
     for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] = static_cast<float>(targets[b * state_dim_ + k]);
+    if (nets_.goal_relative)
+      for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] -= in[k];
   }
   if (m > 0) sample_skills(nets_.inverse);
   decode(n, observations, actions);

@@ -132,6 +132,7 @@ TEST(FistPolicy, SameSeedSameActionsAndReselectionInterval) {
 #include "fist/tasks/pointmaze/maze_data.h"
 #include "fist/tasks/pointmaze/point_maze.h"
 #include "fist/training/batches.h"
+#include "fist/training/training_config.h"
 #include "fist/training/window_sampler.h"
 
 namespace fist {
@@ -261,6 +262,50 @@ TEST(FistPolicy, InverseGoalDimsReadOnlyTheTargetsLeadingCoordinates) {
   SkillModelConfig bad = SkillModelConfig::maze(4, 2);
   bad.inverse_goal_dims = 5;
   expect_error([&] { bad.validate(); }, {"inverse_goal_dims", "0..4"});
+}
+
+// With inverse_goal_relative, the inverse model reads the target's offset from the state: the
+// exported policy feeds the same offset (its action is the torch model's), and the offset, not the
+// target, decides the inverse model's output for a given state.
+TEST(FistPolicy, RelativeGoalsFeedTheTargetsOffsetFromTheState) {
+  set_torch_threads(1);
+  seed_torch(4);
+  SkillModelConfig c = SkillModelConfig::maze(4, 2);
+  c.inverse_goal_dims = 2;
+  c.inverse_goal_relative = true;
+  auto model = SkillModel(c);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const auto s = torch::randn({5, 4}), g = torch::randn({5, 4});
+  // Against a model of the same weights reading absolute targets: it gives the same output when
+  // handed the offset as its target.
+  SkillModelConfig absolute_config = c;
+  absolute_config.inverse_goal_relative = false;
+  auto absolute = SkillModel(absolute_config);
+  absolute->eval();
+  const auto params = model->named_parameters();
+  for (auto& p : absolute->named_parameters()) p.value().copy_(params[p.key()]);
+  const auto offset = torch::cat({g.narrow(1, 0, 2) - s.narrow(1, 0, 2), g.narrow(1, 2, 2)}, 1);
+  EXPECT_TRUE(torch::allclose(model->inverse->forward(s, g).mu, absolute->inverse->forward(s, offset).mu));
+  EXPECT_FALSE(torch::allclose(model->inverse->forward(s, g).mu, absolute->inverse->forward(s, g).mu));
+
+  const FistNetworks nets = export_fist_networks(*model, nullptr);
+  EXPECT_TRUE(nets.goal_relative);
+  FistPolicyOptions o;
+  o.distance = LookupDistance::Euclidean;
+  o.sample_z = false;
+  FistPolicy policy(nets, line_demos(), split_episodes(line_demos()), o);
+  const double obs[4] = {1, 0.5, -0.2, 0.3}, target[4] = {3, -1, 0, 0};
+  double a[2];
+  policy.act_batch_with_targets(1, obs, target, a);
+  const auto st = torch::tensor({1.f, 0.5f, -0.2f, 0.3f}).view({1, 4}), gt = torch::tensor({3.f, -1.f, 0.f, 0.f}).view({1, 4});
+  const auto expected = model->decoder->forward(st, model->inverse->forward(st, gt).mu);
+  EXPECT_NEAR(a[0], expected[0][0].item<float>(), 1e-4);
+  EXPECT_NEAR(a[1], expected[0][1].item<float>(), 1e-4);
+  // The setting round-trips through a model's saved config.
+  SkillTrainingConfig t;
+  t.model = c;
+  EXPECT_TRUE(skill_training_config_from_json(to_json(t), "c.json").model.inverse_goal_relative);
 }
 
 }  // namespace fist

@@ -163,7 +163,7 @@ torch::Tensor SkillDecoderImpl::decode_window(const torch::Tensor& states, const
 
 InverseSkillModelImpl::InverseSkillModelImpl(const SkillModelConfig& config)
     : log_sigma_min_(config.log_sigma_min), log_sigma_max_(config.log_sigma_max),
-      goal_dims_(config.inverse_goal_size()) {
+      goal_dims_(config.inverse_goal_size()), relative_(config.inverse_goal_relative) {
   config.validate();
   mlp = register_module("mlp", BlockMlp(mlp_config(config.state_dim + goal_dims_, config.inverse_hidden,
                                                    config.inverse_blocks, 2 * config.latent_dim,
@@ -173,8 +173,9 @@ InverseSkillModelImpl::InverseSkillModelImpl(const SkillModelConfig& config)
 DiagonalGaussian InverseSkillModelImpl::forward(const torch::Tensor& start, const torch::Tensor& goal) {
   require(start.dim() == 2 && goal.sizes() == start.sizes(),
           "InverseSkillModel: expected start and goal [N, S], got " + shape_of(start) + " and " + shape_of(goal));
-  return DiagonalGaussian::from_params(mlp->forward(torch::cat({start, goal.narrow(1, 0, goal_dims_)}, 1)), log_sigma_min_,
-                                       log_sigma_max_);
+  torch::Tensor target = goal.narrow(1, 0, goal_dims_);
+  if (relative_) target = target - start.narrow(1, 0, goal_dims_);
+  return DiagonalGaussian::from_params(mlp->forward(torch::cat({start, target}, 1)), log_sigma_min_, log_sigma_max_);
 }
 
 SkillPriorImpl::SkillPriorImpl(const SkillModelConfig& config)

@@ -44,6 +44,9 @@ struct SkillModelConfig {
   // Coordinates of s_t+H the inverse model sees: 0, the whole state (the paper); k, its first k
   // (a maze's x, y), so the target says where to go and not the body's pose on arrival.
   int64_t inverse_goal_dims = 0;
+  // The inverse model reads the target minus the current state (over the coordinates it reads), so
+  // a target says where to go from here, in the same terms anywhere in a maze.
+  bool inverse_goal_relative = false;
   bool with_state_prior = false;   // SPiRL's p(z | s_t)
   int64_t prior_hidden = 128;
   int64_t prior_blocks = 6;
@@ -116,6 +119,7 @@ class InverseSkillModelImpl : public torch::nn::Module {
  private:
   double log_sigma_min_, log_sigma_max_;
   int64_t goal_dims_;  // coordinates of the goal state read
+  bool relative_;      // read as goal - start
 };
 TORCH_MODULE(InverseSkillModel);
 

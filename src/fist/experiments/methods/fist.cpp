@@ -76,14 +76,16 @@ Method fist_from_anywhere_method() {
           }};
 }
 
-Method fist_position_targets_method(int64_t position_dims) {
-  return {"fist-position",
+Method fist_position_targets_method(int64_t position_dims, bool relative) {
+  return {relative ? "fist-position-relative" : "fist-position",
           "FIST with position targets (beyond the paper): the inverse model and the look-up read only the position "
-          "(the first " + std::to_string(position_dims) + " coordinates) of the demo state H ahead",
-          [position_dims](MethodContext& c, int64_t max_batch) {
+          "(the first " + std::to_string(position_dims) + " coordinates) of the demo state H ahead" +
+              (relative ? ", the inverse model as the offset from the current position" : ""),
+          [position_dims, relative](MethodContext& c, int64_t max_batch) {
             // Its own pretraining: the inverse model's input differs, the rest is FIST's.
             SkillTrainingConfig pre = c.skill_pretraining_config();
             pre.model.inverse_goal_dims = position_dims;
+            pre.model.inverse_goal_relative = relative;
             const TrainingResult p = c.stage("skill pretraining (position targets)", [&] {
               return train_skills(c.data(), pre, c.stage_dir("skills", to_json(pre), c.data_key()));
             });
