@@ -26,7 +26,8 @@ float median(std::vector<float>& values) {
 }  // namespace
 
 float median_squared_distance(const Dataset& data, const std::vector<Episode>& episodes, LookupDistance distance,
-                              const DenseNetwork& encoder, int64_t steps, int64_t pairs, uint64_t seed) {
+                              const DenseNetwork& encoder, int64_t steps, int64_t pairs, uint64_t seed,
+                              int64_t euclidean_dims) {
   const int64_t S = data.observation_dim();
   std::vector<const Episode*> usable;
   for (const auto& e : episodes)
@@ -43,7 +44,7 @@ float median_squared_distance(const Dataset& data, const std::vector<Episode>& e
       states[static_cast<size_t>((2 * i + 1) * S + k)] = static_cast<float>(data.observations.at(t + steps, k));
     }
   }
-  NearestStates pool(std::move(states), S, distance, encoder, 1, "distance calibration");
+  NearestStates pool(std::move(states), S, distance, encoder, 1, "distance calibration", euclidean_dims);
   std::vector<float> d2(static_cast<size_t>(pairs));
   for (int64_t i = 0; i < pairs; ++i) d2[static_cast<size_t>(i)] = pool.squared_distance(2 * i, 2 * i + 1);
   return median(d2);
@@ -102,13 +103,13 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
   if (static_cast<int64_t>(chain_next.size()) == offline_nodes_) throw Error("replay graph: the demonstrations hold no state");
   // 2. The radii, from pairs of data states `link_steps` and H apart in one episode.
   link_r2_ = median_squared_distance(data, data_episodes, distance, encoder, options.link_steps,
-                                     options.calibration_pairs, derive_seed(options.seed, 1));
+                                     options.calibration_pairs, derive_seed(options.seed, 1), options.euclidean_dims);
   skill_r2_ = std::max(median_squared_distance(data, data_episodes, distance, encoder, H, options.calibration_pairs,
-                                               derive_seed(options.seed, 2)),
+                                               derive_seed(options.seed, 2), options.euclidean_dims),
                        1e-12f);
 
   nodes_ = std::make_unique<NearestStates>(std::move(states), S, distance, std::move(encoder),
-                                           max_batch, "replay graph");
+                                           max_batch, "replay graph", options.euclidean_dims);
   const int64_t N = nodes_->size();
 
   // 3. Edges, reversed for the search from the demos; links cost their distance in skills.

@@ -28,12 +28,17 @@ struct ReplayGraphOptions {
   double target_skills = 2.0;
   double straightness = 0.8;
   uint64_t seed = 0;
+  // With the Euclidean distance, measure it over the states' first this many coordinates only (a
+  // maze's x, y: a plan over places, whatever the body's pose); 0: all of them.
+  int64_t euclidean_dims = 0;
 };
 
 // The median squared distance (learned or Euclidean) between data states `steps` apart in one
 // episode, over `pairs` pairs drawn from `seed`: the scale of "that many steps" in the distance.
+// `euclidean_dims` as NearestStates'.
 float median_squared_distance(const Dataset& data, const std::vector<Episode>& episodes, LookupDistance distance,
-                              const DenseNetwork& encoder, int64_t steps, int64_t pairs, uint64_t seed);
+                              const DenseNetwork& encoder, int64_t steps, int64_t pairs, uint64_t seed,
+                              int64_t euclidean_dims = 0);
 
 class ReplayGraph {
  public:

@@ -136,3 +136,44 @@ TEST(ReplayGraph, BadSettingsAreNamed) {
 }
 
 }  // namespace fist
+
+namespace fist {
+
+// With euclidean_dims, the graph measures places only: episodes that pass the same (x, y) with
+// another third coordinate (a body's pose) link up there, where over the whole state they do not.
+TEST(ReplayGraph, EuclideanDimsPlanOverThePositionAlone) {
+  auto line = [](Dataset& d, std::array<double, 2> from, std::array<double, 2> to, double pose) {
+    Dataset flat = empty_2d();
+    add_line(flat, from, to);
+    for (int64_t t = 0; t < flat.observations.rows; ++t) {
+      d.observations.values.insert(d.observations.values.end(),
+                                   {flat.observations.at(t, 0), flat.observations.at(t, 1), pose});
+      d.actions.values.insert(d.actions.values.end(), {0.0, 0.0});
+      d.rewards.push_back(0);
+      d.terminals.push_back(0);
+      d.timeouts.push_back(flat.timeouts[static_cast<size_t>(t)]);
+    }
+    d.observations.rows = d.actions.rows = static_cast<int64_t>(d.rewards.size());
+  };
+  Dataset data, demos;
+  data.observations.cols = demos.observations.cols = 3;
+  data.actions.cols = demos.actions.cols = 2;
+  line(data, {0, 0}, {0, 10}, 0.0);
+  line(data, {0, 10}, {10, 10}, 3.0);
+  line(demos, {5, 10}, {10, 10}, 6.0);
+  auto plan_cost = [&](int64_t dims) {
+    ReplayGraphOptions o;
+    o.calibration_pairs = 512;
+    o.euclidean_dims = dims;
+    ReplayGraph g(data, split_episodes(data), demos, split_episodes(demos), LookupDistance::Euclidean, DenseNetwork{},
+                  o, 1);
+    const float s[3] = {0.f, 0.05f, 0.f};
+    int64_t node = -1;
+    g.nearest(1, s, &node);
+    return g.reaches_demos(node) ? g.cost_to_goal(node) : -1.f;
+  };
+  EXPECT_LT(plan_cost(0), 0.f);  // the poses keep the episodes apart
+  EXPECT_NEAR(plan_cost(2), 20.0, 0.5);
+}
+
+}  // namespace fist

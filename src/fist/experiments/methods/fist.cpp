@@ -76,30 +76,77 @@ Method fist_from_anywhere_method() {
           }};
 }
 
+namespace {
+
+struct PositionSkills {
+  std::string pretrained, finetuned;  // model paths
+};
+
+// Skills whose inverse model reads only the target's position (`relative`: as the offset from the
+// state's): pretrained and fine-tuned as FIST's, in stages of their own (the inverse model's input differs).
+PositionSkills train_position_skills(MethodContext& c, int64_t position_dims, bool relative) {
+  SkillTrainingConfig pre = c.skill_pretraining_config();
+  pre.model.inverse_goal_dims = position_dims;
+  pre.model.inverse_goal_relative = relative;
+  const TrainingResult p = c.stage("skill pretraining (position targets)", [&] {
+    return train_skills(c.data(), pre, c.stage_dir("skills", to_json(pre), c.data_key()));
+  });
+  SkillTrainingConfig tune = c.skill_finetune_config();
+  tune.model = pre.model;
+  const TrainingResult t = c.stage("skill fine-tuning (position targets)", [&] {
+    return train_skills(c.demos(), tune, c.finetune_stage_dir("skills_finetuned", to_json(tune), p.model_path),
+                        p.model_path);
+  });
+  return {p.model_path, t.model_path};
+}
+
+FistPolicyOptions position_lookup_options(const MethodContext& c, int64_t max_batch, int64_t position_dims) {
+  FistPolicyOptions o = batch_options(c, max_batch);
+  o.distance = LookupDistance::Euclidean;
+  o.lookup_dims = position_dims;
+  return o;
+}
+
+}  // namespace
+
 Method fist_position_targets_method(int64_t position_dims, bool relative) {
   return {relative ? "fist-position-relative" : "fist-position",
           "FIST with position targets (beyond the paper): the inverse model and the look-up read only the position "
           "(the first " + std::to_string(position_dims) + " coordinates) of the demo state H ahead" +
               (relative ? ", the inverse model as the offset from the current position" : ""),
           [position_dims, relative](MethodContext& c, int64_t max_batch) {
-            // Its own pretraining: the inverse model's input differs, the rest is FIST's.
-            SkillTrainingConfig pre = c.skill_pretraining_config();
-            pre.model.inverse_goal_dims = position_dims;
-            pre.model.inverse_goal_relative = relative;
-            const TrainingResult p = c.stage("skill pretraining (position targets)", [&] {
-              return train_skills(c.data(), pre, c.stage_dir("skills", to_json(pre), c.data_key()));
-            });
-            SkillTrainingConfig tune = c.skill_finetune_config();
-            tune.model = pre.model;
-            const TrainingResult t = c.stage("skill fine-tuning (position targets)", [&] {
-              return train_skills(c.demos(), tune,
-                                  c.finetune_stage_dir("skills_finetuned", to_json(tune), p.model_path),
-                                  p.model_path);
-            });
-            FistPolicyOptions o = batch_options(c, max_batch);
-            o.distance = LookupDistance::Euclidean;
-            o.lookup_dims = position_dims;
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(t.model_path, "", c.demos(), o));
+            const PositionSkills skills = train_position_skills(c, position_dims, relative);
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(
+                skills.finetuned, "", c.demos(), position_lookup_options(c, max_batch, position_dims)));
+          }};
+}
+
+// FIST from anywhere over places: the relative position-target skills, the look-up and the plan
+// both measured on the position alone, so a plan's next target is a place, which the skills can walk
+// to whatever the body's pose (a whole data state's pose is not one this body reaches in H steps).
+Method fist_position_anywhere_method(int64_t position_dims) {
+  return {"fist-position-anywhere",
+          "FIST from anywhere with position targets (beyond the paper): relative position-target skills; near the "
+          "demos FIST's position look-up, elsewhere a plan over the offline data's positions to them",
+          [position_dims](MethodContext& c, int64_t max_batch) {
+            const PositionSkills skills = train_position_skills(c, position_dims, true);
+            const FistPolicyOptions o = position_lookup_options(c, max_batch, position_dims);
+            // Near the demos the fine-tuned skills; along the plan the pretrained ones, which know
+            // the whole offline data where the fine-tuned ones have narrowed to the demos.
+            auto fist = make_skill_policy(skills.finetuned, "", c.demos(), o);
+            auto off_demo = make_skill_policy(skills.pretrained, "", c.demos(), o);
+            const std::vector<Episode> episodes = split_episodes(c.data());
+            ReplayGraphOptions g;
+            g.horizon = o.horizon;
+            g.seed = c.seed();
+            g.euclidean_dims = position_dims;
+            auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
+                                                       LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
+            // Near the demos: a demo state within the median distance of data states one skill apart.
+            const float near = median_squared_distance(c.data(), episodes, LookupDistance::Euclidean, DenseNetwork{},
+                                                       o.horizon, g.calibration_pairs, c.seed(), position_dims);
+            return std::unique_ptr<BatchPolicy>(
+                std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph), near));
           }};
 }
 
