@@ -72,6 +72,7 @@ FistNetworks export_fist_networks(SkillModelImpl& model, DistanceModelImpl* dist
   n.latent_dim = c.latent_dim;
   n.goal_dim = model.inverse ? c.inverse_goal_size() : c.state_dim;
   n.goal_relative = model.inverse && c.inverse_goal_relative;
+  n.hidden_state_dims = c.hidden_state_dims;
   n.log_sigma_min = static_cast<float>(c.log_sigma_min);
   n.log_sigma_max = static_cast<float>(c.log_sigma_max);
   return n;

@@ -92,16 +92,19 @@ void FistPolicy::act_batch(int64_t n, const double* observations, double* action
           std::copy(target, target + goal_dim_, in + state_dim_);
           if (nets_.goal_relative)
             for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] -= s[k];
+          std::fill(in, in + nets_.hidden_state_dims, 0.f);
           break;
         }
         case SkillSource::StatePrior:
           std::copy(s, s + state_dim_, skill_in_.data() + i * state_dim_);
+          std::fill(skill_in_.data() + i * state_dim_, skill_in_.data() + i * state_dim_ + nets_.hidden_state_dims, 0.f);
           break;
         case SkillSource::StatePriorClosest:
         case SkillSource::StatePriorLookahead: {
           int64_t index = nearest_[static_cast<size_t>(i)];
           if (options_.source == SkillSource::StatePriorLookahead) index = lookup_->lookahead_index(index);
           std::copy(lookup_->state(index), lookup_->state(index) + state_dim_, skill_in_.data() + i * state_dim_);
+          std::fill(skill_in_.data() + i * state_dim_, skill_in_.data() + i * state_dim_ + nets_.hidden_state_dims, 0.f);
           break;
         }
       }
@@ -122,6 +125,7 @@ void FistPolicy::act_batch_with_targets(int64_t n, const double* observations, c
     for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] = static_cast<float>(targets[b * state_dim_ + k]);
     if (nets_.goal_relative)
       for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] -= in[k];
+    std::fill(in, in + nets_.hidden_state_dims, 0.f);
   }
   if (m > 0) sample_skills(nets_.inverse);
   decode(n, observations, actions);
@@ -153,6 +157,7 @@ void FistPolicy::decode(int64_t n, const double* observations, double* actions) 
   for (int64_t b = 0; b < n; ++b) {
     float* in = decoder_in_.data() + b * width;
     for (int64_t k = 0; k < state_dim_; ++k) in[k] = static_cast<float>(observations[b * state_dim_ + k]);
+    std::fill(in, in + nets_.hidden_state_dims, 0.f);
     std::copy(z_.data() + b * latent_dim_, z_.data() + (b + 1) * latent_dim_, in + state_dim_);
     ++steps_since_select_[static_cast<size_t>(b)];
   }

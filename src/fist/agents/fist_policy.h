@@ -31,6 +31,7 @@ struct FistNetworks {
   int64_t state_dim = 0, action_dim = 0, latent_dim = 0;
   int64_t goal_dim = 0;  // leading coordinates of the target the inverse model reads (0: all)
   bool goal_relative = false;  // the inverse model reads them minus the state's own
+  int64_t hidden_state_dims = 0;  // leading state coordinates the networks read as 0
   float log_sigma_min = -10.f, log_sigma_max = 2.f;
 };
 

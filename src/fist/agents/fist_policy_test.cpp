@@ -308,4 +308,50 @@ TEST(FistPolicy, RelativeGoalsFeedTheTargetsOffsetFromTheState) {
   EXPECT_TRUE(skill_training_config_from_json(to_json(t), "c.json").model.inverse_goal_relative);
 }
 
+// With hidden_state_dims over the position and relative targets, the skills are the same anywhere:
+// moving the state and its target by one offset changes neither the torch model's outputs nor the
+// exported policy's action, while the position's other coordinates still matter.
+TEST(FistPolicy, HiddenPositionMakesTheSkillsTheSameAnywhere) {
+  set_torch_threads(1);
+  seed_torch(5);
+  SkillModelConfig c = SkillModelConfig::maze(4, 2);
+  c.inverse_goal_dims = 2;
+  c.inverse_goal_relative = true;
+  c.hidden_state_dims = 2;
+  c.with_state_prior = true;
+  auto model = SkillModel(c);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const auto s = torch::randn({5, 4}), g = torch::randn({5, 4}), z = torch::randn({5, c.latent_dim});
+  const auto shift = torch::tensor({3.f, -2.f, 0.f, 0.f}).view({1, 4});
+  EXPECT_TRUE(torch::allclose(model->inverse->forward(s, g).mu, model->inverse->forward(s + shift, g + shift).mu));
+  EXPECT_TRUE(torch::allclose(model->decoder->forward(s, z), model->decoder->forward(s + shift, z)));
+  EXPECT_TRUE(torch::allclose(model->state_prior->forward(s).mu, model->state_prior->forward(s + shift).mu));
+  const auto other = torch::tensor({0.f, 0.f, 1.f, 0.f}).view({1, 4});
+  EXPECT_FALSE(torch::allclose(model->decoder->forward(s, z), model->decoder->forward(s + other, z)));
+
+  const FistNetworks nets = export_fist_networks(*model, nullptr);
+  EXPECT_EQ(nets.hidden_state_dims, 2);
+  FistPolicyOptions o;
+  o.distance = LookupDistance::Euclidean;
+  o.sample_z = false;
+  FistPolicy here(nets, line_demos(), split_episodes(line_demos()), o);
+  FistPolicy there(nets, line_demos(), split_episodes(line_demos()), o);
+  const double obs[4] = {1, 0.5, -0.2, 0.3}, target[4] = {3, -1, 0, 0};
+  const double obs_moved[4] = {4, -1.5, -0.2, 0.3}, target_moved[4] = {6, -3, 0, 0};
+  double a[2], b[2];
+  here.act_batch_with_targets(1, obs, target, a);
+  there.act_batch_with_targets(1, obs_moved, target_moved, b);
+  EXPECT_NEAR(a[0], b[0], 1e-5);
+  EXPECT_NEAR(a[1], b[1], 1e-5);
+  const auto st = torch::tensor({1.f, 0.5f, -0.2f, 0.3f}).view({1, 4}), gt = torch::tensor({3.f, -1.f, 0.f, 0.f}).view({1, 4});
+  const auto expected = model->decoder->forward(st, model->inverse->forward(st, gt).mu);
+  EXPECT_NEAR(a[0], expected[0][0].item<float>(), 1e-4);
+  EXPECT_NEAR(a[1], expected[0][1].item<float>(), 1e-4);
+
+  SkillModelConfig bad = SkillModelConfig::maze(4, 2);
+  bad.hidden_state_dims = 4;
+  expect_error([&] { bad.validate(); }, {"hidden_state_dims", "0..3"});
+}
+
 }  // namespace fist

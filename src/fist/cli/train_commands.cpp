@@ -141,6 +141,8 @@ int train_skills_command(const Argv& argv) {
       .option("inverse-goal-dims", "", "the inverse model reads only the first K coordinates of s_t+H (e.g. 2: a "
                                        "maze's x, y); default 0, the whole state (the paper)")
       .flag("inverse-goal-relative", "the inverse model reads s_t+H minus s_t (over the coordinates it reads)")
+      .option("hidden-state-dims", "", "the networks read the state's first K coordinates as 0 (e.g. 2: a maze's "
+                                       "x, y, so skills are the same anywhere); default 0")
       .flag("state-prior", "also train the state-only skill prior p(z | s_t) (the SPiRL baseline)")
       .flag("no-inverse", "leave out the inverse skill model q(z | s_t, s_t+H)");
   if (!args.parse(argv)) return 0;
@@ -155,6 +157,7 @@ int train_skills_command(const Argv& argv) {
   if (args.given("latent-dim")) c.model.latent_dim = positive(args, "latent-dim");
   if (args.given("inverse-goal-dims")) c.model.inverse_goal_dims = args.integer("inverse-goal-dims");
   if (args.is_set("inverse-goal-relative")) c.model.inverse_goal_relative = true;
+  if (args.given("hidden-state-dims")) c.model.hidden_state_dims = args.integer("hidden-state-dims");
   if (args.is_set("state-prior")) c.model.with_state_prior = true;
   if (args.is_set("no-inverse")) c.model.with_inverse = false;
   c.validate();

@@ -85,11 +85,22 @@ void SkillModelConfig::validate() const {
   require(decoder_blocks >= 0 && inverse_blocks >= 0 && prior_blocks >= 0,
           "SkillModelConfig: block counts must be >= 0");
   require(beta >= 0.0, "SkillModelConfig: beta must be >= 0, got " + std::to_string(beta));
+  require(hidden_state_dims >= 0 && hidden_state_dims < state_dim,
+          "SkillModelConfig: hidden_state_dims must be in 0.." + std::to_string(state_dim - 1) + " (below the state's size), got " +
+              std::to_string(hidden_state_dims));
   require(inverse_goal_dims >= 0 && inverse_goal_dims <= state_dim,
           "SkillModelConfig: inverse_goal_dims must be in 0.." + std::to_string(state_dim) + " (the state's size), got " +
               std::to_string(inverse_goal_dims));
   require(log_sigma_min < log_sigma_max, "SkillModelConfig: log_sigma_min must be below log_sigma_max");
   require(leaky_slope >= 0.0, "SkillModelConfig: leaky_slope must be >= 0");
+}
+
+// The states [..., S] with their first `dims` coordinates set to 0 (hidden_state_dims).
+static torch::Tensor hide_leading(const torch::Tensor& states, int64_t dims) {
+  if (dims == 0) return states;
+  const int64_t last = states.dim() - 1;
+  return torch::cat({torch::zeros_like(states.narrow(last, 0, dims)), states.narrow(last, dims, states.size(last) - dims)},
+                    last);
 }
 
 // ---- encoder ----
@@ -116,7 +127,8 @@ DiagonalGaussian SkillEncoderImpl::forward(const torch::Tensor& states, const to
   const int64_t batch = actions.size(0), horizon = actions.size(1);
   require(states.size(0) == batch && states.size(1) >= horizon && horizon >= 1,
           "SkillEncoder: states " + shape_of(states) + " do not cover actions " + shape_of(actions));
-  const auto inputs = torch::cat({actions, states.narrow(1, 0, horizon)}, 2);  // per step cat(a_k, s_k)
+  const auto inputs = torch::cat({actions, hide_leading(states.narrow(1, 0, horizon), config_.hidden_state_dims)},
+                                 2);  // per step cat(a_k, s_k)
 
   // step_embed followed by the LSTM's input weights is one affine map, so compose the small weight
   // matrices ([4h, W] x [W, S+A]) instead of materialising the [B*H, W] embedding: the same function
@@ -136,7 +148,7 @@ DiagonalGaussian SkillEncoderImpl::forward(const torch::Tensor& states, const to
 
 // ---- decoder ----
 
-SkillDecoderImpl::SkillDecoderImpl(const SkillModelConfig& config) {
+SkillDecoderImpl::SkillDecoderImpl(const SkillModelConfig& config) : hidden_dims_(config.hidden_state_dims) {
   config.validate();
   mlp = register_module("mlp", BlockMlp(mlp_config(config.state_dim + config.latent_dim, config.decoder_hidden,
                                                    config.decoder_blocks, config.action_dim,
@@ -146,7 +158,7 @@ SkillDecoderImpl::SkillDecoderImpl(const SkillModelConfig& config) {
 torch::Tensor SkillDecoderImpl::forward(const torch::Tensor& states, const torch::Tensor& z) {
   require(states.dim() == 2 && z.dim() == 2 && states.size(0) == z.size(0),
           "SkillDecoder: expected states [N, S] and z [N, Z], got " + shape_of(states) + " and " + shape_of(z));
-  return mlp->forward(torch::cat({states, z}, 1));
+  return mlp->forward(torch::cat({hide_leading(states, hidden_dims_), z}, 1));
 }
 
 torch::Tensor SkillDecoderImpl::decode_window(const torch::Tensor& states, const torch::Tensor& z) {
@@ -154,7 +166,8 @@ torch::Tensor SkillDecoderImpl::decode_window(const torch::Tensor& states, const
           "SkillDecoder: expected states [B, T, S] and z [B, Z], got " + shape_of(states) + " and " +
               shape_of(z));
   const int64_t batch = states.size(0), steps = states.size(1);
-  const auto inputs = torch::cat({states, z.unsqueeze(1).expand({batch, steps, z.size(1)})}, 2);
+  const auto inputs =
+      torch::cat({hide_leading(states, hidden_dims_), z.unsqueeze(1).expand({batch, steps, z.size(1)})}, 2);
   const auto actions = mlp->forward(inputs.view({batch * steps, inputs.size(2)}));
   return actions.view({batch, steps, actions.size(1)});
 }
@@ -163,7 +176,8 @@ torch::Tensor SkillDecoderImpl::decode_window(const torch::Tensor& states, const
 
 InverseSkillModelImpl::InverseSkillModelImpl(const SkillModelConfig& config)
     : log_sigma_min_(config.log_sigma_min), log_sigma_max_(config.log_sigma_max),
-      goal_dims_(config.inverse_goal_size()), relative_(config.inverse_goal_relative) {
+      goal_dims_(config.inverse_goal_size()), relative_(config.inverse_goal_relative),
+      hidden_dims_(config.hidden_state_dims) {
   config.validate();
   mlp = register_module("mlp", BlockMlp(mlp_config(config.state_dim + goal_dims_, config.inverse_hidden,
                                                    config.inverse_blocks, 2 * config.latent_dim,
@@ -175,11 +189,13 @@ DiagonalGaussian InverseSkillModelImpl::forward(const torch::Tensor& start, cons
           "InverseSkillModel: expected start and goal [N, S], got " + shape_of(start) + " and " + shape_of(goal));
   torch::Tensor target = goal.narrow(1, 0, goal_dims_);
   if (relative_) target = target - start.narrow(1, 0, goal_dims_);
-  return DiagonalGaussian::from_params(mlp->forward(torch::cat({start, target}, 1)), log_sigma_min_, log_sigma_max_);
+  return DiagonalGaussian::from_params(mlp->forward(torch::cat({hide_leading(start, hidden_dims_), target}, 1)),
+                                       log_sigma_min_, log_sigma_max_);
 }
 
 SkillPriorImpl::SkillPriorImpl(const SkillModelConfig& config)
-    : log_sigma_min_(config.log_sigma_min), log_sigma_max_(config.log_sigma_max) {
+    : log_sigma_min_(config.log_sigma_min), log_sigma_max_(config.log_sigma_max),
+      hidden_dims_(config.hidden_state_dims) {
   config.validate();
   mlp = register_module("mlp", BlockMlp(mlp_config(config.state_dim, config.prior_hidden, config.prior_blocks,
                                                    2 * config.latent_dim, config.leaky_slope)));
@@ -187,7 +203,7 @@ SkillPriorImpl::SkillPriorImpl(const SkillModelConfig& config)
 
 DiagonalGaussian SkillPriorImpl::forward(const torch::Tensor& state) {
   require(state.dim() == 2, "SkillPrior: expected state [N, S], got " + shape_of(state));
-  return DiagonalGaussian::from_params(mlp->forward(state), log_sigma_min_, log_sigma_max_);
+  return DiagonalGaussian::from_params(mlp->forward(hide_leading(state, hidden_dims_)), log_sigma_min_, log_sigma_max_);
 }
 
 // ---- the bundle ----

@@ -47,6 +47,10 @@ struct SkillModelConfig {
   // The inverse model reads the target minus the current state (over the coordinates it reads), so
   // a target says where to go from here, in the same terms anywhere in a maze.
   bool inverse_goal_relative = false;
+  // The networks read the state with its first k coordinates (a maze's x, y) set to 0: a gait is
+  // the same anywhere, and skills fine-tuned on a few demos do not tie themselves to the demos'
+  // places. The inverse model's relative target still measures the offset from the true position.
+  int64_t hidden_state_dims = 0;
   bool with_state_prior = false;   // SPiRL's p(z | s_t)
   int64_t prior_hidden = 128;
   int64_t prior_blocks = 6;
@@ -104,6 +108,9 @@ class SkillDecoderImpl : public torch::nn::Module {
   torch::Tensor decode_window(const torch::Tensor& states, const torch::Tensor& z);
 
   BlockMlp mlp{nullptr};
+
+ private:
+  int64_t hidden_dims_;
 };
 TORCH_MODULE(SkillDecoder);
 
@@ -120,6 +127,7 @@ class InverseSkillModelImpl : public torch::nn::Module {
   double log_sigma_min_, log_sigma_max_;
   int64_t goal_dims_;  // coordinates of the goal state read
   bool relative_;      // read as goal - start
+  int64_t hidden_dims_;
 };
 TORCH_MODULE(InverseSkillModel);
 
@@ -133,6 +141,7 @@ class SkillPriorImpl : public torch::nn::Module {
 
  private:
   double log_sigma_min_, log_sigma_max_;
+  int64_t hidden_dims_;
 };
 TORCH_MODULE(SkillPrior);
 

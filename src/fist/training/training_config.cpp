@@ -154,6 +154,7 @@ Json skill_model_json(const SkillModelConfig& c) {
   // Written only when set, so the keys of models that see the whole target stay as they were.
   if (c.inverse_goal_dims > 0) j["inverse_goal_dims"] = c.inverse_goal_dims;
   if (c.inverse_goal_relative) j["inverse_goal_relative"] = true;
+  if (c.hidden_state_dims > 0) j["hidden_state_dims"] = c.hidden_state_dims;
   j["with_state_prior"] = c.with_state_prior;
   j["prior_hidden"] = c.prior_hidden;
   j["prior_blocks"] = c.prior_blocks;
@@ -181,6 +182,7 @@ void read_skill_model(Reader& r, SkillModelConfig& c) {
   r.boolean("with_inverse", c.with_inverse);
   r.integer("inverse_goal_dims", c.inverse_goal_dims);
   r.boolean("inverse_goal_relative", c.inverse_goal_relative);
+  r.integer("hidden_state_dims", c.hidden_state_dims);
   r.boolean("with_state_prior", c.with_state_prior);
   r.integer("prior_hidden", c.prior_hidden);
   r.integer("prior_blocks", c.prior_blocks);

@@ -83,11 +83,13 @@ struct PositionSkills {
 };
 
 // Skills whose inverse model reads only the target's position (`relative`: as the offset from the
-// state's): pretrained and fine-tuned as FIST's, in stages of their own (the inverse model's input differs).
-PositionSkills train_position_skills(MethodContext& c, int64_t position_dims, bool relative) {
+// state's; `egocentric`: and no network reads the state's own position): pretrained and fine-tuned
+// as FIST's, in stages of their own (the inverse model's input differs).
+PositionSkills train_position_skills(MethodContext& c, int64_t position_dims, bool relative, bool egocentric = false) {
   SkillTrainingConfig pre = c.skill_pretraining_config();
   pre.model.inverse_goal_dims = position_dims;
   pre.model.inverse_goal_relative = relative;
+  if (egocentric) pre.model.hidden_state_dims = position_dims;
   const TrainingResult p = c.stage("skill pretraining (position targets)", [&] {
     return train_skills(c.data(), pre, c.stage_dir("skills", to_json(pre), c.data_key()));
   });
@@ -109,13 +111,14 @@ FistPolicyOptions position_lookup_options(const MethodContext& c, int64_t max_ba
 
 }  // namespace
 
-Method fist_position_targets_method(int64_t position_dims, bool relative) {
-  return {relative ? "fist-position-relative" : "fist-position",
+Method fist_position_targets_method(int64_t position_dims, bool relative, bool egocentric) {
+  return {egocentric ? "fist-egocentric" : relative ? "fist-position-relative" : "fist-position",
           "FIST with position targets (beyond the paper): the inverse model and the look-up read only the position "
           "(the first " + std::to_string(position_dims) + " coordinates) of the demo state H ahead" +
-              (relative ? ", the inverse model as the offset from the current position" : ""),
-          [position_dims, relative](MethodContext& c, int64_t max_batch) {
-            const PositionSkills skills = train_position_skills(c, position_dims, relative);
+              (relative ? ", the inverse model as the offset from the current position" : "") +
+              (egocentric ? ", and no network reads the state's own position" : ""),
+          [position_dims, relative, egocentric](MethodContext& c, int64_t max_batch) {
+            const PositionSkills skills = train_position_skills(c, position_dims, relative || egocentric, egocentric);
             return std::unique_ptr<BatchPolicy>(make_skill_policy(
                 skills.finetuned, "", c.demos(), position_lookup_options(c, max_batch, position_dims)));
           }};
@@ -124,12 +127,13 @@ Method fist_position_targets_method(int64_t position_dims, bool relative) {
 // FIST from anywhere over places: the relative position-target skills, the look-up and the plan
 // both measured on the position alone, so a plan's next target is a place, which the skills can walk
 // to whatever the body's pose (a whole data state's pose is not one this body reaches in H steps).
-Method fist_position_anywhere_method(int64_t position_dims) {
-  return {"fist-position-anywhere",
-          "FIST from anywhere with position targets (beyond the paper): relative position-target skills; near the "
-          "demos FIST's position look-up, elsewhere a plan over the offline data's positions to them",
-          [position_dims](MethodContext& c, int64_t max_batch) {
-            const PositionSkills skills = train_position_skills(c, position_dims, true);
+Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
+  return {egocentric ? "fist-egocentric-anywhere" : "fist-position-anywhere",
+          std::string("FIST from anywhere with position targets (beyond the paper): relative position-target skills") +
+              (egocentric ? " that never read the state's own position" : "") +
+              "; near the demos FIST's position look-up, elsewhere a plan over the offline data's positions to them",
+          [position_dims, egocentric](MethodContext& c, int64_t max_batch) {
+            const PositionSkills skills = train_position_skills(c, position_dims, true, egocentric);
             const FistPolicyOptions o = position_lookup_options(c, max_batch, position_dims);
             // Near the demos the fine-tuned skills; along the plan the pretrained ones, which know
             // the whole offline data where the fine-tuned ones have narrowed to the demos.

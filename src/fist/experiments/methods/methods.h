@@ -13,10 +13,11 @@ Method fist_from_anywhere_method();  // fist.cpp: FIST plus a plan over the offl
 Method fist_euclidean_method();    // fist.cpp: Euclidean look-up
 Method fist_mean_z_method();       // fist.cpp: the inverse model's mean z
 // fist.cpp: the inverse model and the look-up on the leading `position_dims` coordinates (a maze's x,
-// y); `relative`: the inverse model reads them as the target minus the state's own
-Method fist_position_targets_method(int64_t position_dims, bool relative = false);
+// y); `relative`: the inverse model reads them as the target minus the state's own; `egocentric`
+// (relative too): no network reads the state's own position
+Method fist_position_targets_method(int64_t position_dims, bool relative = false, bool egocentric = false);
 // fist.cpp: FIST from anywhere with the relative position-target skills, the plan over positions
-Method fist_position_anywhere_method(int64_t position_dims);
+Method fist_position_anywhere_method(int64_t position_dims, bool egocentric = false);
 Method fist_no_finetune_method();  // fist.cpp: pretrained models only
 Method fist_no_pretrain_method();  // fist.cpp: trained on the demos only
 Method fist_reselect_method(int every);  // fist.cpp: z re-selected every k steps

@@ -294,7 +294,8 @@ class AntMazeTask final : public Task {
   // The ant's position is the first two coordinates of its observation.
   std::vector<Method> task_methods() const override {
     return {ant_oracle_method(config_), fist_position_targets_method(2), fist_position_targets_method(2, true),
-            fist_position_anywhere_method(2)};
+            fist_position_anywhere_method(2), fist_position_targets_method(2, true, true),
+            fist_position_anywhere_method(2, true)};
   }
 
  private:
