@@ -71,31 +71,35 @@ TEST(AntMazeTask, RunsEveryStageEndToEnd) {
   std::filesystem::remove_all(o.work_dir);
 }
 
-// AntMaze's own methods on the smoke budget: FIST (oracle) and FIST with position targets, whose
-// skills are pretrained and fine-tuned with an inverse model that reads only (x, y) of the target.
+// AntMaze's own methods on the smoke budget: FIST (oracle), FIST with position targets, whose
+// skills are pretrained and fine-tuned with an inverse model that reads only (x, y) of the target,
+// and the egocentric ones from anywhere (offset targets, the ant's (x, y) hidden, a plan over (x, y)).
 TEST(AntMazeTask, OracleAndPositionTargetMethodsRunEndToEnd) {
   const auto task = make_antmaze_task(tiny_config());
   ReproductionOptions o = smoke_options(*task, "left", "antmaze_task_methods");
-  o.methods = {"fist-oracle", "fist-position"};
+  o.methods = {"fist-oracle", "fist-position", "fist-egocentric-anywhere"};
   const VariantResult r = reproduce_variant(*task, o);
-  for (const char* m : {"fist-oracle", "fist-position"}) {
+  for (const char* m : {"fist-oracle", "fist-position", "fist-egocentric-anywhere"}) {
     const MethodResult* result = r.find(m);
     ASSERT_NE(result, nullptr) << m;
     EXPECT_EQ(result->per_seed.front().at(0).episodes, 4) << m;
     const double success = result->per_seed.front().at(0).metrics.at(1).mean;
     EXPECT_TRUE(success >= 0.0 && success <= 1.0) << m;
   }
-  int position_models = 0;
+  int position_models = 0, egocentric_models = 0;
   for (const auto& entry : std::filesystem::directory_iterator(r.directory)) {
     const std::string name = entry.path().filename().string();
     if (name.rfind("skills", 0) != 0 || !std::filesystem::exists(entry.path() / "model.pt")) continue;
     const auto model = load_skill_model((entry.path() / "model.pt").string());
     if (model->config().inverse_goal_dims == 2) {
-      ++position_models;
+      const bool egocentric = model->config().hidden_state_dims == 2;
+      ++(egocentric ? egocentric_models : position_models);
+      EXPECT_EQ(model->config().inverse_goal_relative, egocentric) << name;
       EXPECT_EQ(model->inverse->mlp->parameters().front().size(1), 29 + 2) << name;
     }
   }
   EXPECT_EQ(position_models, 2);  // pretrained and fine-tuned
+  EXPECT_EQ(egocentric_models, 2);
   std::filesystem::remove_all(o.work_dir);
 }
 
