@@ -92,23 +92,23 @@ void FistPolicy::act_batch(int64_t n, const double* observations, double* action
           std::copy(target, target + goal_dim_, in + state_dim_);
           if (nets_.goal_relative)
             for (int64_t k = 0; k < goal_dim_; ++k) in[state_dim_ + k] -= s[k];
-          std::fill(in, in + nets_.hidden_state_dims, 0.f);
           break;
         }
         case SkillSource::StatePrior:
           std::copy(s, s + state_dim_, skill_in_.data() + i * state_dim_);
-          std::fill(skill_in_.data() + i * state_dim_, skill_in_.data() + i * state_dim_ + nets_.hidden_state_dims, 0.f);
           break;
         case SkillSource::StatePriorClosest:
         case SkillSource::StatePriorLookahead: {
           int64_t index = nearest_[static_cast<size_t>(i)];
           if (options_.source == SkillSource::StatePriorLookahead) index = lookup_->lookahead_index(index);
           std::copy(lookup_->state(index), lookup_->state(index) + state_dim_, skill_in_.data() + i * state_dim_);
-          std::fill(skill_in_.data() + i * state_dim_, skill_in_.data() + i * state_dim_ + nets_.hidden_state_dims, 0.f);
           break;
         }
       }
     }
+    // Every row starts with the state the networks read: its hidden coordinates read as 0.
+    const int64_t row = options_.source == SkillSource::InverseLookahead ? state_dim_ + goal_dim_ : state_dim_;
+    for (int64_t i = 0; i < m; ++i) std::fill_n(skill_in_.data() + i * row, nets_.hidden_state_dims, 0.f);
     sample_skills(options_.source == SkillSource::InverseLookahead ? nets_.inverse : nets_.state_prior);
   }
   decode(n, observations, actions);
