@@ -124,7 +124,11 @@ class VariantContext final : public MethodContext {
   }
   std::string stage_dir(const std::string& kind, const std::string& settings_json,
                         const std::string& parent = "") const override {
-    return keyed_dir(dir_ + "/" + kind, settings_json, parent);
+    // A parent inside this variant's directory (a stage's model) keys by its path relative to it:
+    // stage directories are named by content, so a copied or moved work directory keeps its cache.
+    const std::string prefix = dir_ + "/";
+    const bool inside = parent.compare(0, prefix.size(), prefix) == 0;
+    return keyed_dir(dir_ + "/" + kind, settings_json, inside ? parent.substr(prefix.size()) : parent);
   }
 
  private:

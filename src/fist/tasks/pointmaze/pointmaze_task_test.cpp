@@ -54,7 +54,8 @@ std::string error_of(F&& f) {
 }  // namespace
 
 // The whole pipeline on the "smoke" budget: every stage runs, writes its outputs, and a rerun with
-// the same settings finds every stage cached and reports the same evaluation.
+// the same settings finds every stage cached and reports the same evaluation, in the same work
+// directory or a moved one.
 TEST(PointMazeTask, RunsEveryStageAndCachesThemOnRerun) {
   const ReproductionOptions o = smoke_options(paper_task(), "bottom", "repro_smoke");
   const auto first = reproduce_variant(paper_task(), o);
@@ -76,7 +77,16 @@ TEST(PointMazeTask, RunsEveryStageAndCachesThemOnRerun) {
   const std::string md = results_markdown(paper_task(), {second}, o.budget);
   EXPECT_NE(md.find("| bottom | random starts | fist |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 359.82 +- 3.62 |"), std::string::npos) << md;  // the paper's FIST length beside ours
-  std::filesystem::remove_all(o.work_dir);
+  // A moved work directory keeps its cache, fine-tuning stages (keyed by their start model) included.
+  ReproductionOptions moved = o;
+  moved.work_dir = o.work_dir + "_moved";
+  std::filesystem::remove_all(moved.work_dir);
+  std::filesystem::rename(o.work_dir, moved.work_dir);
+  const auto third = reproduce_variant(paper_task(), moved);
+  for (const auto& s : third.stages)
+    if (s.stage.rfind("evaluation", 0) != 0) EXPECT_TRUE(s.cached) << s.stage;
+  EXPECT_EQ(metric(third, "fist", "random", "length"), metric(first, "fist", "random", "length"));
+  std::filesystem::remove_all(moved.work_dir);
 }
 
 // Random starts are drawn anew for every evaluation seed (every method of a seed meets the same
