@@ -10,7 +10,7 @@ FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::un
                                        std::unique_ptr<ReplayGraph> graph, float near_demo_squared,
                                        bool progress_lookup)
     : fist_(std::move(fist)), off_demo_(std::move(off_demo)), graph_(std::move(graph)),
-      near_demo_squared_(near_demo_squared), progress_lookup_(progress_lookup) {
+      near_demo_squared_(near_demo_squared), leave_demo_squared_(near_demo_squared), progress_lookup_(progress_lookup) {
   if (!fist_ || !graph_) throw Error("FIST from anywhere: needs a FIST policy and a replay graph");
   if (fist_->options().source != SkillSource::InverseLookahead || !fist_->lookup())
     throw Error("FIST from anywhere: the FIST policy must draw z from the inverse skill model with a demo look-up");
@@ -26,9 +26,18 @@ FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::un
   off_slots_.reserve(B);
   targets_.resize(B * static_cast<size_t>(state_dim_));
   planned_.resize(B);
+  on_demos_.assign(B, 0);
   if (off_demo_ && (off_demo_->max_batch() != fist_->max_batch() || off_demo_->options().source != SkillSource::InverseLookahead))
     throw Error("FIST from anywhere: the off-demo skills must use the inverse model and serve the same batch");
   if (off_demo_) off_actions_.resize(B * static_cast<size_t>(off_demo_->action_dim()));
+}
+
+void FromAnywherePolicy::set_leave_demo_squared(float leave_demo_squared) {
+  if (!(leave_demo_squared >= near_demo_squared_))
+    throw Error("FIST from anywhere: the distance at which a slot leaves the demos (" +
+                std::to_string(leave_demo_squared) + ", squared) must be at least the one at which it joins them (" +
+                std::to_string(near_demo_squared_) + ")");
+  leave_demo_squared_ = leave_demo_squared;
 }
 
 void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
@@ -40,13 +49,16 @@ void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
   // The states embedded once, for the nearest demo state and the progress look-up both.
   demos.embed(n, obs_f_.data(), embedded_.data());
   const int64_t E = demos.pool().embed_dim();
-  for (int64_t b = 0; b < n; ++b)
-    demo_index_[static_cast<size_t>(b)] = demos.pool().nearest_embedded(embedded_.data() + b * E, &demo_d2_[static_cast<size_t>(b)]);
+  for (int64_t b = 0; b < n; ++b) {
+    const auto i = static_cast<size_t>(b);
+    demo_index_[i] = demos.pool().nearest_embedded(embedded_.data() + b * E, &demo_d2_[i]);
+    on_demos_[i] = demo_d2_[i] <= near_demo_squared_ || (on_demos_[i] && demo_d2_[i] <= leave_demo_squared_);
+  }
   // Near the demos, the demo state within a skill with the fewest steps left to its demo's end
   // (the nearest one on ties): where demos pass one place in opposite directions, the nearest
   // state alone flips between them and stalls the agent.
   for (int64_t b = 0; b < n && progress_lookup_; ++b) {
-    if (demo_d2_[static_cast<size_t>(b)] > near_demo_squared_) continue;
+    if (!on_demos_[static_cast<size_t>(b)]) continue;
     within_.clear();
     demos.pool().within_embedded(embedded_.data() + b * E, near_demo_squared_, within_.capacity(), within_);
     int64_t best = demo_index_[static_cast<size_t>(b)];
@@ -60,7 +72,7 @@ void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
   for (int64_t b = 0; b < n; ++b) {
     const float* target = demos.state(demos.lookahead_index(demo_index_[static_cast<size_t>(b)]));
     std::copy(target, target + S, targets_.begin() + b * S);
-    if (demo_d2_[static_cast<size_t>(b)] > near_demo_squared_) {
+    if (!on_demos_[static_cast<size_t>(b)]) {
       std::copy(obs_f_.begin() + b * S, obs_f_.begin() + (b + 1) * S,
                 off_states_.begin() + static_cast<std::ptrdiff_t>(off_slots_.size()) * S);
       off_slots_.push_back(b);

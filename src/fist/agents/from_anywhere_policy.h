@@ -28,10 +28,15 @@ class FromAnywherePolicy final : public BatchPolicy {
   // demos, as FIST's.
   FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::unique_ptr<FistPolicy> off_demo,
                      std::unique_ptr<ReplayGraph> graph, float near_demo_squared, bool progress_lookup = true);
+  // Hysteresis: a slot that is near the demos stays with them until its nearest demo state is
+  // farther than `leave_demo_squared` (at least near_demo_squared), so that at the edge of the
+  // demos' reach it does not flip between the plan's target and the demo's at every step.
+  void set_leave_demo_squared(float leave_demo_squared);
   int64_t max_batch() const override { return fist_->max_batch(); }
   void reset(int64_t slot, uint64_t seed) override {
     fist_->reset(slot, seed);
     if (off_demo_) off_demo_->reset(slot, seed);
+    on_demos_.at(static_cast<size_t>(slot)) = 0;
   }
   void act_batch(int64_t n, const double* observations, double* actions) override;
 
@@ -50,14 +55,14 @@ class FromAnywherePolicy final : public BatchPolicy {
   std::unique_ptr<FistPolicy> fist_, off_demo_;
   std::unique_ptr<ReplayGraph> graph_;
   int64_t state_dim_;
-  float near_demo_squared_;
+  float near_demo_squared_, leave_demo_squared_;
   bool progress_lookup_;
   int64_t planned_steps_ = 0, steps_ = 0;
   std::vector<float> obs_f_, off_states_, demo_d2_, embedded_;
   std::vector<std::pair<float, int64_t>> within_;
   std::vector<int64_t> demo_index_, off_slots_, node_;
   std::vector<double> targets_, off_actions_;
-  std::vector<char> planned_;
+  std::vector<char> planned_, on_demos_;
 };
 
 }  // namespace fist

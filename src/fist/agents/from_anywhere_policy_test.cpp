@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "fist/agents/export_networks.h"
+#include "fist/common/error.h"
 #include "fist/common/test_support.h"
 #include "fist/models/torch_setup.h"
 
@@ -89,6 +90,29 @@ TEST(FromAnywherePolicy, AwayFromTheDemosFollowsThePlan) {
   EXPECT_NEAR(policy.target(0)[0], 0.0, 1e-5);
   EXPECT_NEAR(policy.target(0)[1], -6.0, 0.05);  // two skills up the straight corridor toward the demos
   EXPECT_EQ(policy.planned_steps(), 1);
+}
+
+// With a leaving distance beyond the joining one, a slot that came near the demos keeps their
+// target until it is farther than the leaving distance, then follows the plan until it comes near
+// again; a new episode starts away from them.
+TEST(FromAnywherePolicy, StaysWithTheDemosUntilFartherThanTheLeavingDistance) {
+  const Scene scene;
+  auto policy = scene.policy();
+  policy.set_leave_demo_squared(4.f);  // joins within 1 of a demo state, leaves beyond 2
+  auto follows_plan_at = [&](double y) {
+    const double obs[4] = {0.0, y, 0.0, 0.0};  // on the data's corridor, below the demos' start at (0, 0)
+    policy.select_targets(1, obs);
+    return policy.follows_plan(0);
+  };
+  EXPECT_TRUE(follows_plan_at(-1.5));   // never near yet
+  EXPECT_FALSE(follows_plan_at(-0.5));  // joins
+  EXPECT_FALSE(follows_plan_at(-1.5));  // stays: within 2
+  EXPECT_TRUE(follows_plan_at(-2.5));   // leaves
+  EXPECT_TRUE(follows_plan_at(-1.5));   // must come within 1 to join again
+  EXPECT_FALSE(follows_plan_at(-0.5));
+  policy.reset(0, 1);
+  EXPECT_TRUE(follows_plan_at(-1.5));  // a new episode
+  EXPECT_THROW(policy.set_leave_demo_squared(0.5f), Error);  // closer than the joining distance
 }
 
 }  // namespace fist
