@@ -19,6 +19,8 @@ FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::un
   obs_f_.resize(B * static_cast<size_t>(state_dim_));
   off_states_.resize(B * static_cast<size_t>(state_dim_));
   demo_d2_.resize(B);
+  node_d2_.resize(B);
+  graph_cost_.resize(B);
   embedded_.resize(B * static_cast<size_t>(fist_->lookup()->pool().embed_dim()));
   within_.reserve(static_cast<size_t>(fist_->lookup()->size()));  // every demo state: no allocation per step
   demo_index_.resize(B);
@@ -27,6 +29,7 @@ FromAnywherePolicy::FromAnywherePolicy(std::unique_ptr<FistPolicy> fist, std::un
   targets_.resize(B * static_cast<size_t>(state_dim_));
   planned_.resize(B);
   on_demos_.assign(B, 0);
+  episode_steps_.assign(B, 0);
   if (off_demo_ && (off_demo_->max_batch() != fist_->max_batch() || off_demo_->options().source != SkillSource::InverseLookahead))
     throw Error("FIST from anywhere: the off-demo skills must use the inverse model and serve the same batch");
   if (off_demo_) off_actions_.resize(B * static_cast<size_t>(off_demo_->action_dim()));
@@ -38,6 +41,11 @@ void FromAnywherePolicy::set_leave_demo_squared(float leave_demo_squared) {
                 std::to_string(leave_demo_squared) + ", squared) must be at least the one at which it joins them (" +
                 std::to_string(near_demo_squared_) + ")");
   leave_demo_squared_ = leave_demo_squared;
+}
+
+void FromAnywherePolicy::trace_to(std::FILE* trace) {
+  trace_ = trace;
+  if (trace_) std::fprintf(trace_, "slot,step,x,y,plan,demo_d2,target_x,target_y,plan_cost\n");
 }
 
 void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
@@ -80,10 +88,15 @@ void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
   }
   const int64_t m = static_cast<int64_t>(off_slots_.size());
   if (m > 0) {
-    graph_->nearest(m, off_states_.data(), node_.data());
+    graph_->nearest(m, off_states_.data(), node_.data(), node_d2_.data());
+    // A node farther than two skills is no plan from here: in a pocket the data never entered, the
+    // nearest node may lie beyond a wall, and aiming at its path drives the agent into the wall.
+    const float far_squared = 4.f * graph_->skill_radius_squared();
     for (int64_t i = 0; i < m; ++i) {
       const int64_t node = node_[static_cast<size_t>(i)];
-      if (!graph_->reaches_demos(node)) continue;  // no path known: FIST's own target
+      graph_cost_[static_cast<size_t>(off_slots_[static_cast<size_t>(i)])] = graph_->cost_to_goal(node);
+      // No path known, or no node near: FIST's own target.
+      if (!graph_->reaches_demos(node) || node_d2_[static_cast<size_t>(i)] > far_squared) continue;
       const float* target = graph_->target(node);
       std::copy(target, target + S, targets_.begin() + off_slots_[static_cast<size_t>(i)] * S);
       planned_[static_cast<size_t>(off_slots_[static_cast<size_t>(i)])] = 1;
@@ -91,6 +104,19 @@ void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
     }
   }
   steps_ += n;
+  for (int64_t b = 0; b < n; ++b) {
+    const auto i = static_cast<size_t>(b);
+    if (trace_) {
+      const double* o = observations + b * S;
+      const double* t = targets_.data() + b * S;
+      std::fprintf(trace_, "%lld,%lld,%.9g,%.9g,%d,%.6g,%.6g,%.6g,", static_cast<long long>(b),
+                   static_cast<long long>(episode_steps_[i]), o[0], S > 1 ? o[1] : 0.0, planned_[i] ? 1 : 0,
+                   demo_d2_[i], t[0], S > 1 ? t[1] : 0.0);
+      if (!on_demos_[i]) std::fprintf(trace_, "%.6g", graph_cost_[i]);
+      std::fputc('\n', trace_);
+    }
+    ++episode_steps_[i];
+  }
 }
 
 void FromAnywherePolicy::act_batch(int64_t n, const double* observations, double* actions) {
@@ -98,11 +124,11 @@ void FromAnywherePolicy::act_batch(int64_t n, const double* observations, double
   fist_->act_batch_with_targets(n, observations, targets_.data(), actions);
   if (off_demo_) {
     // Both keep every slot's skill current (each re-selects on its own schedule); a slot takes the
-    // off-demo action while it follows the plan.
+    // off-demo action while it is away from the demos, whether its target is the plan's or not.
     const int64_t A = off_demo_->action_dim();
     off_demo_->act_batch_with_targets(n, observations, targets_.data(), off_actions_.data());
     for (int64_t b = 0; b < n; ++b)
-      if (planned_[static_cast<size_t>(b)])
+      if (!on_demos_[static_cast<size_t>(b)])
         for (int64_t k = 0; k < A; ++k) actions[b * A + k] = off_actions_[static_cast<size_t>(b * A + k)];
   }
 }

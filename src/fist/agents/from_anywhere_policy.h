@@ -7,6 +7,7 @@
 // Near the demos, the look-up takes the demo state within a skill that is closest to its demo's
 // end, not the nearest one, so demos that cross or pass in opposite directions do not stall it.
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -22,7 +23,7 @@ class FromAnywherePolicy final : public BatchPolicy {
   // `fist` must use the inverse skill model and a demo look-up. A state is near the demos when its
   // nearest demo state under the look-up's distance is within `near_demo_squared` (the median
   // squared distance of data states H apart, median_squared_distance()).
-  // `off_demo` (may be null: `fist` serves both) acts where the plan leads: the pretrained skills,
+  // `off_demo` (may be null: `fist` serves both) acts away from the demos: the pretrained skills,
   // which know the whole offline data where the fine-tuned ones have narrowed to the demos.
   // With `progress_lookup` false, the nearest demo state's look-ahead is the target near the
   // demos, as FIST's.
@@ -37,6 +38,7 @@ class FromAnywherePolicy final : public BatchPolicy {
     fist_->reset(slot, seed);
     if (off_demo_) off_demo_->reset(slot, seed);
     on_demos_.at(static_cast<size_t>(slot)) = 0;
+    episode_steps_.at(static_cast<size_t>(slot)) = 0;
   }
   void act_batch(int64_t n, const double* observations, double* actions) override;
 
@@ -47,6 +49,11 @@ class FromAnywherePolicy final : public BatchPolicy {
   bool follows_plan(int64_t slot) const { return planned_[static_cast<size_t>(slot)] != 0; }
 
   const ReplayGraph& graph() const { return *graph_; }
+  // Writes a CSV line per slot and step to `trace` (null: none): the slot, its step in the episode,
+  // the state's first two coordinates, whether it follows the plan, the squared distance to the
+  // nearest demo state, the target's first two coordinates and the plan's cost to the goal (skills;
+  // empty near the demos). For seeing where and why an agent stalls; the caller owns the file.
+  void trace_to(std::FILE* trace);
   // Control steps so far that followed the plan, and all control steps (per slot summed).
   int64_t planned_steps() const { return planned_steps_; }
   int64_t steps() const { return steps_; }
@@ -58,9 +65,10 @@ class FromAnywherePolicy final : public BatchPolicy {
   float near_demo_squared_, leave_demo_squared_;
   bool progress_lookup_;
   int64_t planned_steps_ = 0, steps_ = 0;
-  std::vector<float> obs_f_, off_states_, demo_d2_, embedded_;
+  std::vector<float> obs_f_, off_states_, demo_d2_, node_d2_, graph_cost_, embedded_;
   std::vector<std::pair<float, int64_t>> within_;
-  std::vector<int64_t> demo_index_, off_slots_, node_;
+  std::vector<int64_t> demo_index_, off_slots_, node_, episode_steps_;
+  std::FILE* trace_ = nullptr;
   std::vector<double> targets_, off_actions_;
   std::vector<char> planned_, on_demos_;
 };

@@ -6,6 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "fist/agents/export_networks.h"
 #include "fist/common/error.h"
@@ -27,6 +31,13 @@ void add_line(Dataset& d, double x0, double y0, double x1, double y1, bool last 
     d.timeouts.push_back(last && t == steps ? 1 : 0);
   }
   d.observations.rows = d.actions.rows = static_cast<int64_t>(d.rewards.size());
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
 }
 
 Dataset empty_4d() {
@@ -113,6 +124,45 @@ TEST(FromAnywherePolicy, StaysWithTheDemosUntilFartherThanTheLeavingDistance) {
   policy.reset(0, 1);
   EXPECT_TRUE(follows_plan_at(-1.5));  // a new episode
   EXPECT_THROW(policy.set_leave_demo_squared(0.5f), Error);  // closer than the joining distance
+}
+
+// Where no node of the plan lies within two skills (a pocket the data never entered), the plan's
+// nearest node may be beyond a wall: the target is FIST's own, the look-ahead of the nearest demo state.
+TEST(FromAnywherePolicy, FarFromEveryNodeAimsAtTheDemosInsteadOfThePlan) {
+  const Scene scene;
+  auto policy = scene.policy();
+  const double obs[4] = {5.0, -8.0, 0.0, 0.0};  // 5 skills from the data's corridor, 8 from the demos
+  policy.select_targets(1, obs);
+  EXPECT_FALSE(policy.follows_plan(0));
+  EXPECT_NEAR(policy.target(0)[0], 6.0, 1e-5);  // 10 steps on from demo A's (5, 0)
+  EXPECT_NEAR(policy.target(0)[1], 0.0, 1e-5);
+  EXPECT_EQ(policy.planned_steps(), 0);
+}
+
+// The trace has a header and one line per slot and step, the step counted from the episode's start.
+TEST(FromAnywherePolicy, TraceWritesALinePerStepWithTheChoice) {
+  const Scene scene;
+  auto policy = scene.policy();
+  std::FILE* file = std::tmpfile();
+  ASSERT_NE(file, nullptr);
+  policy.trace_to(file);
+  const double on_data[4] = {0.0, -8.0, 0.0, 0.0}, near_demos[4] = {5.0, 0.06, 0.0, 0.0};
+  policy.select_targets(1, on_data);
+  policy.select_targets(1, near_demos);
+  policy.reset(0, 1);
+  policy.select_targets(1, on_data);
+  std::rewind(file);
+  std::string text;
+  for (int c; (c = std::fgetc(file)) != EOF;) text.push_back(static_cast<char>(c));
+  std::fclose(file);
+  const std::vector<std::string> lines = split_lines(text);
+  ASSERT_EQ(lines.size(), 4u) << text;
+  EXPECT_EQ(lines[0], "slot,step,x,y,plan,demo_d2,target_x,target_y,plan_cost");
+  EXPECT_EQ(lines[1].rfind("0,0,0,-8,1,", 0), 0u) << lines[1];  // follows the plan, with its cost
+  EXPECT_NE(lines[1].back(), ',') << lines[1];
+  EXPECT_EQ(lines[2].rfind("0,1,5,0.06,0,", 0), 0u) << lines[2];  // near the demos: no plan cost
+  EXPECT_EQ(lines[2].back(), ',') << lines[2];
+  EXPECT_EQ(lines[3].rfind("0,0,0,-8,1,", 0), 0u) << lines[3];  // a new episode counts from 0
 }
 
 }  // namespace fist
