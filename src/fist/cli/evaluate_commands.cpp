@@ -54,14 +54,20 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("plan-skills", "", "skill model that acts off the demos, along the plan (default: --skills; the "
               "pretrained one knows all the data)")
       .option("plan-nodes", "50000", "offline-data states the plan's graph keeps (with --plan-data)")
+      .option("plan-dims", "0", "with --plan-distance euclidean: measure the plan graph's distance over the first K "
+              "coordinates only (2: a maze's x, y, a plan over places); 0: all")
       .option("plan-ahead", "2", "skills along the plan its target lies where the path runs straight (with --plan-data)")
       .option("plan-straightness", "0.8", "a path runs straight where its target is at least this fraction of the "
               "path's length away; else the target is one skill along (with --plan-data)")
       .option("plan-near", "1", "with --plan-data: FIST's own look-up acts where the nearest demo state is within this many "
               "skills (the median distance of data states H apart); 0 follows the plan everywhere it reaches")
+      .option("plan-leave", "", "with --plan-data: once near the demos, keep their target until the nearest demo state is "
+              "farther than this many skills (at least --plan-near; default: --plan-near)")
       .option("plan-lookup", "progress", "with --plan-data, near the demos: progress (the demo state within a skill "
               "closest to its demo's end) or nearest (FIST's own look-up)")
       .option("trajectories", "", "also write the episodes (observations and actions) to this HDF5 file in D4RL's layout")
+      .option("plan-trace", "", "with --plan-data: write every step's choice (plan or demos, target, cost to the goal) to "
+              "this CSV file")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
       .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
@@ -87,6 +93,8 @@ int evaluate_task(const Task& task, const Argv& argv) {
   rc.env_threads = args.str("env-threads").empty() ? scene.env_threads : static_cast<int>(args.integer("env-threads"));
   if (rc.env_threads < 1) throw Error("--env-threads must be at least 1, got " + args.str("env-threads"));
   const int64_t batch = static_cast<int64_t>(starts.size()) * rc.runs;
+  // Before the policy that writes to it, so it is closed after the policy is gone.
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> trace(nullptr, &std::fclose);
   std::unique_ptr<BatchPolicy> policy;
   std::string who = "FIST";
   if (args.is_set("oracle")) {
@@ -117,6 +125,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
     auto fist = std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
                                              split_episodes(demos), o);
     if (args.str("plan-data").empty()) {
+      if (!args.str("plan-trace").empty()) throw Error("--plan-trace needs --plan-data");
       policy = std::move(fist);
     } else {
       if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
@@ -135,6 +144,9 @@ int evaluate_task(const Task& task, const Argv& argv) {
       g.target_skills = args.number("plan-ahead");
       g.straightness = args.number("plan-straightness");
       g.seed = args.seed("seed");
+      g.euclidean_dims = args.integer("plan-dims");
+      if (g.euclidean_dims != 0 && plan_distance != LookupDistance::Euclidean)
+        throw Error("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
       if (plan_distance == LookupDistance::Learned && !distance)
         throw Error("--plan-distance learned needs --distance-model MODEL");
       auto graph = std::make_unique<ReplayGraph>(data, split_episodes(data), demos, split_episodes(demos), plan_distance,
@@ -145,16 +157,29 @@ int evaluate_task(const Task& task, const Argv& argv) {
                    static_cast<long long>(graph->link_count()));
       const float near = median_squared_distance(data, split_episodes(data), o.distance,
                                                  distance ? export_distance_encoder(*distance) : DenseNetwork{},
-                                                 o.horizon, g.calibration_pairs, g.seed);
+                                                 o.horizon, g.calibration_pairs, g.seed, o.lookup_dims);
       const float near_squared = static_cast<float>(plan_near * plan_near) * near;
+      const double plan_leave = args.str("plan-leave").empty() ? plan_near : args.number("plan-leave");
+      if (!(plan_leave >= plan_near))
+        throw Error("--plan-leave must be at least --plan-near (" + args.str("plan-near") + "), got '" +
+                    args.str("plan-leave") + "'");
       std::unique_ptr<FistPolicy> off_demo;
       if (!args.str("plan-skills").empty()) {
         auto plan_model = load_skill_model(args.str("plan-skills"));
         off_demo = std::make_unique<FistPolicy>(export_fist_networks(*plan_model, distance ? distance.get() : nullptr),
                                                 demos, split_episodes(demos), o);
       }
-      policy = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph), near_squared,
-                                                    plan_lookup == "progress");
+      auto anywhere = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph),
+                                                           near_squared, plan_lookup == "progress");
+      anywhere->set_leave_demo_squared(static_cast<float>(plan_leave * plan_leave) * near);
+      if (!args.str("plan-trace").empty()) {
+        const std::filesystem::path trace_path(args.str("plan-trace"));
+        if (trace_path.has_parent_path()) std::filesystem::create_directories(trace_path.parent_path());
+        trace.reset(std::fopen(trace_path.c_str(), "w"));
+        if (!trace) throw Error("--plan-trace: cannot write '" + args.str("plan-trace") + "'");
+        anywhere->trace_to(trace.get());
+      }
+      policy = std::move(anywhere);
       who = "FIST from anywhere";
     }
   }
