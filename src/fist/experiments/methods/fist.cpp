@@ -144,6 +144,10 @@ Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
             g.horizon = o.horizon;
             g.seed = c.seed();
             g.euclidean_dims = position_dims;
+            // One skill ahead, never two: a body that cannot see the walls, aimed two skills along a
+            // path that turns, cuts the corner and wedges against it (AntMaze Left, paper budget,
+            // 3 seeds: 0.84 success from random starts against 0.72).
+            g.target_skills = 1;
             auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
                                                        LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
             // Near the demos: a demo state within the median distance of data states one skill apart.
