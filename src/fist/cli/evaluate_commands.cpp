@@ -5,11 +5,13 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <sstream>
 
 #include "fist/agents/export_networks.h"
 #include "fist/agents/from_anywhere_policy.h"
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
+#include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
@@ -21,6 +23,24 @@
 
 namespace fist::cli {
 namespace {
+
+// The plan graph's nodes as CSV: where each lies, its cost to a demo's end and where it aims.
+void write_graph_nodes(const ReplayGraph& graph, const std::string& path) {
+  std::ostringstream csv;
+  csv << "node,x,y,demo,cost,target_x,target_y\n";
+  for (int64_t n = 0; n < graph.size(); ++n) {
+    const float* s = graph.state(n);
+    csv << n << ',' << s[0] << ',' << s[1] << ',' << (graph.is_demo_node(n) ? 1 : 0) << ',';
+    if (graph.reaches_demos(n)) {
+      const float* t = graph.target(n);
+      csv << graph.cost_to_goal(n) << ',' << t[0] << ',' << t[1];
+    } else {
+      csv << ",,";
+    }
+    csv << '\n';
+  }
+  write_text_atomically(path, csv.str());
+}
 
 int evaluate_task(const Task& task, const Argv& argv) {
   const std::string kind = task.variant_kind();
@@ -54,6 +74,8 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("plan-skills", "", "skill model that acts off the demos, along the plan (default: --skills; the "
               "pretrained one knows all the data)")
       .option("plan-nodes", "50000", "offline-data states the plan's graph keeps (with --plan-data)")
+      .option("plan-link-steps", "3", "with --plan-data: nodes closer than the median distance of data states this many "
+              "steps apart are linked")
       .option("plan-dims", "0", "with --plan-distance euclidean: measure the plan graph's distance over the first K "
               "coordinates only (2: a maze's x, y, a plan over places); 0: all")
       .option("plan-ahead", "2", "skills along the plan its target lies where the path runs straight (with --plan-data)")
@@ -68,6 +90,8 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("trajectories", "", "also write the episodes (observations and actions) to this HDF5 file in D4RL's layout")
       .option("plan-trace", "", "with --plan-data: write every step's choice (plan or demos, target, cost to the goal) to "
               "this CSV file")
+      .option("plan-graph-csv", "", "with --plan-data: write the plan graph's nodes (first two coordinates, cost to the "
+              "goal in skills, target's first two coordinates, demo or data) to this CSV file")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
       .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
@@ -125,7 +149,8 @@ int evaluate_task(const Task& task, const Argv& argv) {
     auto fist = std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
                                              split_episodes(demos), o);
     if (args.str("plan-data").empty()) {
-      if (!args.str("plan-trace").empty()) throw Error("--plan-trace needs --plan-data");
+      if (!args.str("plan-trace").empty() || !args.str("plan-graph-csv").empty())
+        throw Error("--plan-trace and --plan-graph-csv need --plan-data");
       policy = std::move(fist);
     } else {
       if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
@@ -145,6 +170,8 @@ int evaluate_task(const Task& task, const Argv& argv) {
       g.straightness = args.number("plan-straightness");
       g.seed = args.seed("seed");
       g.euclidean_dims = args.integer("plan-dims");
+      g.link_steps = args.integer("plan-link-steps");
+      if (g.link_steps < 1) throw Error("--plan-link-steps must be at least 1, got '" + args.str("plan-link-steps") + "'");
       if (g.euclidean_dims != 0 && plan_distance != LookupDistance::Euclidean)
         throw Error("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
       if (plan_distance == LookupDistance::Learned && !distance)
@@ -155,6 +182,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
       std::fprintf(stderr, "plan graph: %lld nodes (%lld from the data), %lld links\n",
                    static_cast<long long>(graph->size()), static_cast<long long>(graph->offline_nodes()),
                    static_cast<long long>(graph->link_count()));
+      if (!args.str("plan-graph-csv").empty()) write_graph_nodes(*graph, args.str("plan-graph-csv"));
       const float near = median_squared_distance(data, split_episodes(data), o.distance,
                                                  distance ? export_distance_encoder(*distance) : DenseNetwork{},
                                                  o.horizon, g.calibration_pairs, g.seed, o.lookup_dims);

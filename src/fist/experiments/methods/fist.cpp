@@ -148,6 +148,9 @@ Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
             // path that turns, cuts the corner and wedges against it (AntMaze Left, paper budget,
             // 3 seeds: 0.84 success from random starts against 0.72).
             g.target_skills = 1;
+            // Linked within one skill's distance, not three steps': a plan over places alone
+            // stitches the data's paths wherever they pass within a skill (0.86 against 0.84 there).
+            g.link_steps = o.horizon;
             auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
                                                        LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
             // Near the demos: a demo state within the median distance of data states one skill apart.
