@@ -131,12 +131,13 @@ Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
   return {egocentric ? "fist-egocentric-anywhere" : "fist-position-anywhere",
           std::string("FIST from anywhere with position targets (beyond the paper): relative position-target skills") +
               (egocentric ? " that never read the state's own position" : "") +
-              "; near the demos FIST's position look-up, elsewhere a plan over the offline data's positions to them",
+              "; a plan over the offline data's positions to the demos wherever it reaches, FIST's position look-up "
+              "elsewhere",
           [position_dims, egocentric](MethodContext& c, int64_t max_batch) {
             const PositionSkills skills = train_position_skills(c, position_dims, true, egocentric);
             const FistPolicyOptions o = position_lookup_options(c, max_batch, position_dims);
-            // Near the demos the fine-tuned skills; along the plan the pretrained ones, which know
-            // the whole offline data where the fine-tuned ones have narrowed to the demos.
+            // The pretrained skills along the plan, which know the whole offline data where the
+            // fine-tuned ones have narrowed to the demos; the fine-tuned ones where it does not reach.
             auto fist = make_skill_policy(skills.finetuned, "", c.demos(), o);
             auto off_demo = make_skill_policy(skills.pretrained, "", c.demos(), o);
             const std::vector<Episode> episodes = split_episodes(c.data());
@@ -153,11 +154,13 @@ Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
             g.link_steps = o.horizon;
             auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
                                                        LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
-            // Near the demos: a demo state within the median distance of data states one skill apart.
-            const float near = median_squared_distance(c.data(), episodes, LookupDistance::Euclidean, DenseNetwork{},
-                                                       o.horizon, g.calibration_pairs, c.seed(), position_dims);
-            return std::unique_ptr<BatchPolicy>(
-                std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph), near));
+            // The plan everywhere, near the demos too (the graph holds every demo state, so near
+            // them it follows them): FIST's look-up within a skill of the demos, handing the ant to
+            // the fine-tuned skills there, did worse (Left, paper budget, 3 seeds: 0.86 against
+            // 0.89; within half a skill 0.88; within two skills 0.56 and 0.74 on two seeds).
+            const float near_demo_squared = 0;
+            return std::unique_ptr<BatchPolicy>(std::make_unique<FromAnywherePolicy>(
+                std::move(fist), std::move(off_demo), std::move(graph), near_demo_squared));
           }};
 }
 
