@@ -71,7 +71,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
               "offline data (HDF5): FIST from anywhere, planning over it toward the demos where no demo state is "
               "within a skill (beyond the paper)")
       .option("plan-distance", "euclidean", "the plan graph's distance: euclidean or learned (with --plan-data)")
-      .option("plan-skills", "", "skill model that acts off the demos, along the plan (default: --skills; the "
+      .option("plan-skills", "", "skill model that acts away from the demos (default: --skills; the "
               "pretrained one knows all the data)")
       .option("plan-nodes", "50000", "offline-data states the plan's graph keeps (with --plan-data)")
       .option("plan-link-steps", "3", "with --plan-data: nodes closer than the median distance of data states this many "
