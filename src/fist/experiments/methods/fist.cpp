@@ -136,8 +136,10 @@ Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
           [position_dims, egocentric](MethodContext& c, int64_t max_batch) {
             const PositionSkills skills = train_position_skills(c, position_dims, true, egocentric);
             const FistPolicyOptions o = position_lookup_options(c, max_batch, position_dims);
-            // The pretrained skills along the plan, which know the whole offline data where the
-            // fine-tuned ones have narrowed to the demos; the fine-tuned ones where it does not reach.
+            // The pretrained skills wherever the agent is away from the demos, which know the whole
+            // offline data where the fine-tuned ones have narrowed to the demos. With the plan
+            // everywhere (below), the fine-tuned ones act only on a demo state itself (a replay
+            // start's first step).
             auto fist = make_skill_policy(skills.finetuned, "", c.demos(), o);
             auto off_demo = make_skill_policy(skills.pretrained, "", c.demos(), o);
             const std::vector<Episode> episodes = split_episodes(c.data());
