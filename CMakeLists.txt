@@ -176,8 +176,11 @@ if(FIST_BUILD_PYTHON)
     # Data-parallel training, several `fist` processes on loopback.
     add_test(NAME data_parallel_training
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/training)
+    # `fist reproduce --jobs`, seeds in worker processes.
+    add_test(NAME reproduce_jobs
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/experiments)
     # COST: the longest tests start first, so that they do not finish a parallel run alone.
-    set_tests_properties(python_module data_parallel_training PROPERTIES TIMEOUT 600 COST 1000
+    set_tests_properties(python_module data_parallel_training reproduce_jobs PROPERTIES TIMEOUT 600 COST 1000
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;FIST_EXECUTABLE=$<TARGET_FILE:fist>;FIST_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   endif()
 endif()

@@ -60,6 +60,11 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("starts", "", "start states a drawn protocol draws per evaluation seed (default: the budget's)")
       .option("runs", "", "runs of every start (default: the budget's)")
       .option("demos", "", "a demo file of your own (D4RL layout) instead of the generated demos; one " + kind + " only")
+      .option("jobs", "1",
+              "processes running the seeds at once (each seed on one of them, the same results as one process; "
+              "shared stages trained once)")
+      .option("worker-seeds", "", "internal (set by --jobs): run only these comma-separated seeds, as a worker")
+      .option("worker-result", "", "internal (set by --jobs): where a worker writes its results")
       .flag("quiet", "no progress lines");
   if (!args.parse(argv)) return 0;
   // Every process would run the whole pipeline and write the same files.
@@ -85,6 +90,40 @@ int reproduce_task(const Task& task, const Argv& argv) {
   o.methods = parse_method_list(task_method_list(task), args.str("methods"));
   o.seeds = static_cast<int>(args.integer("seeds"));
   o.demos_file = args.str("demos");
+  o.jobs = static_cast<int>(args.integer("jobs"));
+  if (o.jobs < 1) throw Error("--jobs must be at least 1, got " + args.str("jobs"));
+  if (!args.str("worker-seeds").empty()) {
+    for (const auto& item : split_list(args.str("worker-seeds"))) {
+      try {
+        size_t used = 0;
+        const unsigned long long seed = std::stoull(item, &used);
+        if (used != item.size()) throw std::invalid_argument(item);
+        o.worker_seeds.push_back(seed);
+      } catch (const std::exception&) {
+        throw Error("--worker-seeds: '" + item + "' is not a seed (a non-negative integer)");
+      }
+    }
+    o.worker_result = args.str("worker-result");
+    if (o.worker_result.empty()) throw Error("--worker-seeds needs --worker-result FILE");
+    if (variants.size() != 1) throw Error("--worker-seeds runs one " + kind + ": name it with --" + kind);
+  }
+  // A worker is this command again for some seeds, with every setting that decides its results.
+  o.worker_command = [&args, &task, kind, budget = o.budget](const std::string& variant,
+                                                            const std::vector<uint64_t>& seeds,
+                                                            const std::string& result_file) {
+    std::string list;
+    for (const uint64_t seed : seeds) list += (list.empty() ? "" : ",") + std::to_string(seed);
+    std::vector<std::string> argv = {std::filesystem::read_symlink("/proc/self/exe").string(),
+                                     "reproduce", task.name(), "--" + kind, variant,
+                                     "--budget", budget.name, "--work-dir", args.str("work-dir"),
+                                     "--seed", args.str("seed"), "--threads", args.str("threads"),
+                                     "--finetune", args.str("finetune"), "--methods", args.str("methods"),
+                                     "--seeds", args.str("seeds"), "--starts", std::to_string(budget.eval_starts),
+                                     "--runs", std::to_string(budget.eval_runs),
+                                     "--worker-seeds", list, "--worker-result", result_file};
+    if (!args.str("demos").empty()) argv.insert(argv.end(), {"--demos", args.str("demos")});
+    return argv;
+  };
   if (o.seeds < 1) throw Error("--seeds must be at least 1, got " + args.str("seeds"));
   if (!args.str("starts").empty()) o.budget.eval_starts = static_cast<int>(args.integer("starts"));
   if (!args.str("runs").empty()) o.budget.eval_runs = static_cast<int>(args.integer("runs"));
@@ -96,6 +135,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
     o.variant = v;
     results.push_back(reproduce_variant(task, o));
   }
+  if (!o.worker_seeds.empty()) return 0;  // the process that started this worker reports
   const std::string md = results_markdown(task, results, o.budget);
   const std::string path = o.work_dir + "/results_" + args.str(kind) +
                            (o.finetune == "all" ? "" : "_finetune-" + o.finetune) + ".md";

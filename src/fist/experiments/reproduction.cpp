@@ -1,11 +1,20 @@
 #include "fist/experiments/reproduction.h"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -145,6 +154,71 @@ class VariantContext final : public MethodContext {
   std::optional<TrainingResult> pre_, ft_, dpre_, dft_;
 };
 
+// A child process running `argv` (argv[0] a path) with its stdout and stderr in `log_path`; killed
+// if this object is destroyed before wait(), and when this process dies.
+class WorkerProcess {
+ public:
+  WorkerProcess(const std::vector<std::string>& argv, const std::string& log_path) {
+    if (argv.empty()) throw Error("a worker process needs a command");
+    std::vector<char*> args;  // built before fork: the child only calls what is safe after it
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    if (log < 0) throw Error(log_path + ": cannot create a worker's log: " + std::strerror(errno));
+    const pid_t parent = ::getpid();
+    pid_ = ::fork();
+    if (pid_ < 0) {
+      const int e = errno;
+      ::close(log);
+      throw Error(std::string("cannot start a worker process: ") + std::strerror(e));
+    }
+    if (pid_ == 0) {
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (::getppid() != parent) ::_exit(127);
+      ::dup2(log, STDOUT_FILENO);
+      ::dup2(log, STDERR_FILENO);
+      ::execv(args[0], args.data());
+      ::_exit(127);
+    }
+    ::close(log);
+  }
+  WorkerProcess(const WorkerProcess&) = delete;
+  WorkerProcess& operator=(const WorkerProcess&) = delete;
+  ~WorkerProcess() {
+    if (pid_ <= 0) return;
+    ::kill(pid_, SIGTERM);
+    while (::waitpid(pid_, nullptr, 0) < 0 && errno == EINTR) {
+    }
+  }
+  // The exit status; 128 + the signal when a signal ended it.
+  int wait() {
+    int status = 0;
+    while (::waitpid(pid_, &status, 0) < 0)
+      if (errno != EINTR) throw Error(std::string("waiting for a worker process: ") + std::strerror(errno));
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+// The last `chars` characters of a text file ("" when unreadable), for an error message.
+std::string file_tail(const std::string& path, size_t chars) {
+  try {
+    const std::string text = read_text_file(path);
+    return text.size() <= chars ? text : "..." + text.substr(text.size() - chars);
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+std::string seed_list(const std::vector<uint64_t>& seeds) {
+  std::string s;
+  for (const uint64_t seed : seeds) s += (s.empty() ? "" : ",") + std::to_string(seed);
+  return s;
+}
+
 // This run's methods, plus those of an earlier result.json of the same settings that this run did
 // not redo; a file of other settings is set aside as result.replaced.json, not lost.
 void merge_earlier_methods(const Task& task, const std::vector<std::string>& order, const std::string& path,
@@ -198,6 +272,9 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   const std::string who = "reproduce " + task.name();
   if (o.methods.empty()) throw Error(who + ": no method to run");
   if (o.seeds < 1) throw Error(who + ": seeds must be at least 1, got " + std::to_string(o.seeds));
+  if (o.jobs < 1) throw Error(who + ": jobs must be at least 1, got " + std::to_string(o.jobs));
+  const bool is_worker = !o.worker_seeds.empty();
+  if (is_worker && o.worker_result.empty()) throw Error(who + ": a worker's seeds need a worker result file");
   task.check_variant(o.variant);
   const std::vector<Method> methods = task_method_list(task);
   std::vector<std::string> order;
@@ -303,22 +380,58 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     std::map<std::pair<uint64_t, size_t>, std::vector<double>> values;  // (seed, start) -> columns
   };
   std::vector<StartRows> per_start(protocols.size());
-  auto add_per_start = [&](size_t p, uint64_t seed, const std::string& who, const Rollouts& r) {
+  auto add_per_start_means = [&](size_t p, uint64_t seed, const std::string& who,
+                                 const std::vector<std::vector<double>>& means) {
     StartRows& rows = per_start[p];
     if (seed == o.seed)
       for (const auto& m : metrics) rows.columns.push_back(who + ":" + m.name);
-    const auto means = per_start_means(r, metrics.size());
     for (size_t s = 0; s < means.size(); ++s) {
       auto& row = rows.values[{seed, s}];
       row.insert(row.end(), means[s].begin(), means[s].end());
     }
   };
+  nlohmann::json worker_rows = nlohmann::json::array();  // a worker's per-start means, for its parent
+  auto add_per_start = [&](size_t p, uint64_t seed, const std::string& who, const Rollouts& r) {
+    const auto means = per_start_means(r, metrics.size());
+    add_per_start_means(p, seed, who, means);
+    if (is_worker) worker_rows.push_back({{"protocol", p}, {"method", who}, {"seed", seed}, {"means", means}});
+  };
   std::vector<uint64_t> seeds;
   for (int k = 0; k < o.seeds; ++k) seeds.push_back(o.seed + static_cast<uint64_t>(k));
+  for (const uint64_t s : o.worker_seeds)
+    if (std::find(seeds.begin(), seeds.end(), s) == seeds.end())
+      throw Error(who + ": worker seed " + std::to_string(s) + " is not one of the run's seeds (" + seed_list(seeds) + ")");
+
+  // The seeds this process runs; with jobs, the others go to worker processes, started before the
+  // reference policy's runs so that they train meanwhile.
+  std::vector<uint64_t> own_seeds = is_worker ? o.worker_seeds : seeds;
+  struct Worker {
+    std::vector<uint64_t> seeds;
+    std::string result_file, log;
+    std::unique_ptr<WorkerProcess> process;
+  };
+  std::vector<Worker> workers;
+  if (!is_worker && o.jobs > 1 && seeds.size() > 1) {
+    if (!o.worker_command) throw Error(who + ": jobs > 1 needs a command that starts a worker process");
+    const size_t jobs = std::min(static_cast<size_t>(o.jobs), seeds.size());
+    workers.resize(jobs - 1);
+    own_seeds.clear();
+    for (size_t i = 0; i < seeds.size(); ++i) (i % jobs == 0 ? own_seeds : workers[i % jobs - 1].seeds).push_back(seeds[i]);
+    for (size_t k = 0; k < workers.size(); ++k) {
+      Worker& w = workers[k];
+      w.result_file = out_dir + "/worker" + std::to_string(k + 1) + ".json";
+      w.log = out_dir + "/worker" + std::to_string(k + 1) + ".log";
+      fs::remove(w.result_file);
+      w.process = std::make_unique<WorkerProcess>(o.worker_command(o.variant, w.seeds, w.result_file), w.log);
+      if (o.progress)
+        std::fprintf(stderr, "== %s: seed %s in worker process %zu (its progress: %s)\n", o.variant.c_str(),
+                     seed_list(w.seeds).c_str(), k + 1, w.log.c_str());
+    }
+  }
 
   // The task's reference policy first, from every seed's starts, for scale: its summary pools the
   // episodes of all seeds.
-  if (scene.reference) {
+  if (scene.reference && !is_worker) {
     const auto reference = scene.reference(max_batch);
     result.reference_name = scene.reference_name;
     for (size_t p = 0; p < protocols.size(); ++p) {
@@ -359,8 +472,8 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     MethodResult mr;
     mr.method = name;
     mr.description = method.description;
-    const auto t_method = std::chrono::steady_clock::now();
-    for (const uint64_t seed : seeds) {
+    for (const uint64_t seed : own_seeds) {
+      const auto t_seed = std::chrono::steady_clock::now();
       context.set_seed(seed);
       auto policy = method.make(context, max_batch);
       const std::string out = out_dir + "/" + name + "/seed" + std::to_string(seed);
@@ -385,12 +498,54 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
       });
       mr.seeds.push_back(seed);
       mr.per_seed.push_back(summaries);
+      mr.seconds += seconds_since(t_seed);
     }
-    mr.seconds = seconds_since(t_method);
     fill_across_seeds(mr);
     result.methods.push_back(mr);
-    // result.json after every method, so a later method's failure loses none of the earlier ones.
-    write_result();
+    // result.json after every method, so a later method's failure loses none of the earlier ones
+    // (with workers, once all seeds are in).
+    if (!is_worker && workers.empty()) write_result();
+  }
+
+  // A worker hands its seeds' results and per-start means to the process that started it.
+  if (is_worker) {
+    nlohmann::json out = nlohmann::json::parse(result_json(result));
+    out["per_start"] = worker_rows;
+    write_text_atomically(o.worker_result, out.dump() + "\n");
+    return result;
+  }
+  // The workers' seeds, merged in seed order as if this process had run them.
+  for (size_t k = 0; k < workers.size(); ++k) {
+    Worker& w = workers[k];
+    const int status = w.process->wait();
+    if (status != 0 || !fs::exists(w.result_file))
+      throw Error(who + ": the worker process for seed " + seed_list(w.seeds) + " failed (exit status " +
+                  std::to_string(status) + "); the end of its log, " + w.log + ":\n" + file_tail(w.log, 2000));
+    const VariantResult part = read_result(task, order, w.result_file);
+    for (const MethodResult& theirs : part.methods) {
+      auto mine = std::find_if(result.methods.begin(), result.methods.end(),
+                               [&](const MethodResult& m) { return m.method == theirs.method; });
+      if (mine == result.methods.end())
+        throw Error(w.result_file + ": results of method '" + theirs.method + "', which this run did not ask for");
+      std::vector<std::pair<uint64_t, std::vector<EvaluationSummary>>> by_seed;
+      for (size_t i = 0; i < mine->seeds.size(); ++i) by_seed.emplace_back(mine->seeds[i], mine->per_seed[i]);
+      for (size_t i = 0; i < theirs.seeds.size(); ++i) by_seed.emplace_back(theirs.seeds[i], theirs.per_seed[i]);
+      std::sort(by_seed.begin(), by_seed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      mine->seeds.clear();
+      mine->per_seed.clear();
+      for (auto& [seed, summaries] : by_seed) mine->seeds.push_back(seed), mine->per_seed.push_back(std::move(summaries));
+      mine->seconds += theirs.seconds;
+      fill_across_seeds(*mine);
+    }
+    // Per start, the reference's columns came first, then each method's in the run's order, as here.
+    const auto rows = nlohmann::json::parse(read_text_file(w.result_file)).at("per_start");
+    for (const std::string& name : o.methods)
+      for (const auto& row : rows)
+        if (row.at("method").get<std::string>() == name)
+          add_per_start_means(row.at("protocol").get<size_t>(), row.at("seed").get<uint64_t>(), name,
+                              row.at("means").get<std::vector<std::vector<double>>>());
+    result.stages.insert(result.stages.end(), part.stages.begin(), part.stages.end());
+    fs::remove(w.result_file);
   }
 
   // 3. The per-start table of every protocol: one row per seed and start, this run's methods.

@@ -4,6 +4,7 @@
 // evaluated under every protocol of the task, beside the task's reference policy. Each stage is
 // cached by its settings, so a rerun skips what is done.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,20 @@ struct ReproductionOptions {
   // A user's demo file (D4RL layout, checked by Task::check_demos) instead of the task's
   // generated demos; empty: generate them.
   std::string demos_file;
+  // Processes that run the seeds at once (seed k of the list goes to process k mod jobs; 1: this
+  // process alone). Results are those of one process to the bit: each seed trains and evaluates
+  // alone on its own seed, and a shared stage is trained once, the others waiting for it. Process
+  // k > 0 runs worker_command(variant, its seeds, a result file), which must run this reproduction
+  // with worker_seeds and worker_result set (`fist reproduce --worker-seeds ... --worker-result`),
+  // its output going to <results dir>/worker<k>.log.
+  int jobs = 1;
+  std::function<std::vector<std::string>(const std::string& variant, const std::vector<uint64_t>& seeds,
+                                         const std::string& result_file)>
+      worker_command;
+  // A worker: runs only these seeds (no reference policy) and writes its results to worker_result
+  // for the process that started it, instead of result.json.
+  std::vector<uint64_t> worker_seeds;
+  std::string worker_result;
 };
 
 // Where a variant's results go: <variant_dir> when every parameter is fine-tuned (the paper), and

@@ -27,8 +27,9 @@ struct MethodResult {
   std::vector<uint64_t> seeds;
   std::vector<std::vector<EvaluationSummary>> per_seed;  // [seed][protocol]
   std::vector<std::vector<AcrossSeeds>> across_seeds;    // [protocol][metric], of the metric's mean
-  // Wall time of the run that produced these results: the method's own training, evaluation, and
-  // any shared stage it was the first to need.
+  // Time of the run that produced these results: each seed's training and evaluation (and any
+  // shared stage it was the first to need), added up; with seeds in parallel processes
+  // (`--jobs`), more than the wall time.
   double seconds = 0;
 
   const AcrossSeeds& across(size_t protocol, size_t metric) const { return across_seeds.at(protocol).at(metric); }

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/common/atomic_file.h"
+#include "fist/common/file_lock.h"
 
 namespace fist {
 namespace fs = std::filesystem;
@@ -13,6 +14,8 @@ namespace fs = std::filesystem;
 bool cached_file_stage(const std::string& stamp, const std::string& output, const std::string& settings_json,
                        const std::function<void()>& produce) {
   const nlohmann::json settings = nlohmann::json::parse(settings_json);
+  // Processes that need the same file make it once (the seeds of `fist reproduce --jobs`).
+  const FileLock lock(stamp + ".lock", "waiting for another process making " + output);
   if (fs::exists(stamp) && fs::exists(output)) {
     try {
       if (nlohmann::json::parse(read_text_file(stamp)) == settings) return true;

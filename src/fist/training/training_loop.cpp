@@ -11,6 +11,11 @@
 
 namespace fist {
 
+std::unique_ptr<FileLock> lock_training_run(const std::string& out_dir, const DataParallel* parallel) {
+  if (parallel && parallel->rank() != 0) return nullptr;
+  return std::make_unique<FileLock>(out_dir + "/.lock", "waiting for another process training " + out_dir);
+}
+
 RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved_config_json, const Dataset& data,
                               const std::string& init_model, const nlohmann::ordered_json& extra_inputs,
                               DataParallel* parallel) {

@@ -9,12 +9,14 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "fist/common/file_lock.h"
 #include "fist/common/rng.h"
 #include "fist/training/checkpoint.h"
 #include "fist/training/data_parallel.h"
@@ -31,6 +33,12 @@ namespace fist {
 RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved_config_json, const Dataset& data,
                               const std::string& init_model, const nlohmann::ordered_json& extra_inputs,
                               DataParallel* parallel = nullptr);
+
+// Holds `out_dir`'s lock while a run trains there, so that processes asked for the same run (the
+// seeds of `fist reproduce --jobs`, two commands at once) train it once: the others wait, then
+// find it cached. In a data-parallel run rank 0 holds it for all ranks. Call before
+// prepare_training_run and keep the result until the run ends.
+std::unique_ptr<FileLock> lock_training_run(const std::string& out_dir, const DataParallel* parallel);
 
 using LoopValues = std::vector<std::pair<std::string, double>>;
 

@@ -1,0 +1,59 @@
+"""`fist reproduce --jobs`: seeds run in worker processes give the results of one process to the
+bit, and a worker that fails stops the run with an error naming its seed and its log."""
+import json
+import os
+import pathlib
+import subprocess
+
+import pytest
+
+FIST = os.environ.get("FIST_EXECUTABLE", "")
+RUN = ["reproduce", "pointmaze", "--region", "left", "--budget", "smoke", "--methods", "fist,bc", "--seeds", "3",
+       "--quiet"]
+
+
+def reproduce(work_dir, *extra):
+    if not FIST:
+        pytest.fail("set FIST_EXECUTABLE to the built fist executable (ctest sets it)")
+    return subprocess.run([FIST, *RUN, "--work-dir", str(work_dir), *extra], capture_output=True, text=True,
+                          timeout=600)
+
+
+def results_of(work_dir):
+    return pathlib.Path(work_dir) / "smoke" / "left"
+
+
+def test_two_jobs_give_the_results_of_one_process(tmp_path):
+    one = reproduce(tmp_path / "one")
+    assert one.returncode == 0, one.stderr
+    two = reproduce(tmp_path / "two", "--jobs", "2")
+    assert two.returncode == 0, two.stderr
+    a = json.loads((results_of(tmp_path / "one") / "result.json").read_text())
+    b = json.loads((results_of(tmp_path / "two") / "result.json").read_text())
+    for name in ("fist", "bc"):
+        assert [s["seed"] for s in b["methods"][name]["seeds"]] == [0, 1, 2]
+        assert b["methods"][name]["seeds"] == a["methods"][name]["seeds"]
+        assert b["methods"][name]["across_seeds"] == a["methods"][name]["across_seeds"]
+    for table in ("per_start.csv", "per_start_replay.csv"):
+        assert (results_of(tmp_path / "two") / table).read_text() == (results_of(tmp_path / "one") / table).read_text()
+    # Seed 1 ran in the worker: its evaluation files are there, its hand-over file is gone.
+    assert (results_of(tmp_path / "two") / "fist" / "seed1" / "eval.json").exists()
+    assert (results_of(tmp_path / "two") / "worker1.log").exists()
+    assert not (results_of(tmp_path / "two") / "worker1.json").exists()
+
+
+def test_a_failed_worker_stops_the_run_naming_its_seed_and_log(tmp_path):
+    # Seed 1's output folder is a file, so the worker that runs it fails.
+    blocked = results_of(tmp_path) / "fist" / "seed1"
+    blocked.parent.mkdir(parents=True)
+    blocked.write_text("not a folder")
+    done = reproduce(tmp_path, "--jobs", "2")
+    assert done.returncode != 0
+    assert "worker process for seed 1 failed" in done.stderr
+    assert "worker1.log" in done.stderr
+
+
+def test_a_worker_seed_outside_the_run_is_an_error(tmp_path):
+    done = reproduce(tmp_path, "--worker-seeds", "7", "--worker-result", str(tmp_path / "w.json"))
+    assert done.returncode != 0
+    assert "worker seed 7 is not one of the run's seeds (0,1,2)" in done.stderr
