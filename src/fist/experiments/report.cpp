@@ -152,8 +152,9 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
     }
   }
   md += "\nPaper: " + task.paper_table() + "; '-' where the paper reports no " + task.title() +
-        " number for that method. Time: the wall time of the run that produced the method's numbers (its own "
-        "training and evaluation for every seed, and any shared stage it was the first to need).\n";
+        " number for that method. Time: what the run that produced the method's numbers spent on it, each seed's "
+        "training and evaluation (and any shared stage it was the first to need) added up; with --jobs, seeds ran "
+        "at once, so more than the wall time.\n";
   return md;
 }
 
