@@ -111,8 +111,6 @@ int reproduce_task(const Task& task, const Argv& argv) {
   o.worker_command = [&args, &task, kind, budget = o.budget](const std::string& variant,
                                                             const std::vector<uint64_t>& seeds,
                                                             const std::string& result_file) {
-    std::string list;
-    for (const uint64_t seed : seeds) list += (list.empty() ? "" : ",") + std::to_string(seed);
     std::vector<std::string> argv = {std::filesystem::read_symlink("/proc/self/exe").string(),
                                      "reproduce", task.name(), "--" + kind, variant,
                                      "--budget", budget.name, "--work-dir", args.str("work-dir"),
@@ -120,7 +118,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
                                      "--finetune", args.str("finetune"), "--methods", args.str("methods"),
                                      "--seeds", args.str("seeds"), "--starts", std::to_string(budget.eval_starts),
                                      "--runs", std::to_string(budget.eval_runs),
-                                     "--worker-seeds", list, "--worker-result", result_file};
+                                     "--worker-seeds", seed_list(seeds), "--worker-result", result_file};
     if (!args.str("demos").empty()) argv.insert(argv.end(), {"--demos", args.str("demos")});
     return argv;
   };

@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "fist/agents/batch_policy.h"
 #include "fist/data/dataset.h"
@@ -59,11 +60,24 @@ class MethodContext {
   }
 };
 
+// A stage every seed of a method shares (trained once, on the base seed), named so that the methods
+// sharing it list it once. `train` trains it, or reads it from the cache, and makes no policy.
+struct SharedStage {
+  std::string name;
+  std::function<void(MethodContext& context)> train;
+};
+SharedStage skill_pretraining_stage();     // MethodContext::pretrained_skills
+SharedStage distance_pretraining_stage();  // MethodContext::pretrained_distance
+
 struct Method {
   std::string name;
   std::string description;  // one line, for --help and the results page
   // A policy serving up to `max_batch` episodes at once.
   std::function<std::unique_ptr<BatchPolicy>(MethodContext& context, int64_t max_batch)> make;
+  // The shared stages `make` trains on first use. With seeds in several processes each process
+  // trains them before its methods, each starting at a different one, so that two processes train
+  // two stages at once where one would wait for the other's. Listing none only loses that overlap.
+  std::vector<SharedStage> shared_stages = {};
 };
 
 // The methods every task has, in the results page's order.

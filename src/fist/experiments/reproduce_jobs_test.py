@@ -40,6 +40,13 @@ def test_two_jobs_give_the_results_of_one_process(tmp_path):
     assert (results_of(tmp_path / "two") / "fist" / "seed1" / "eval.json").exists()
     assert (results_of(tmp_path / "two") / "worker1.log").exists()
     assert not (results_of(tmp_path / "two") / "worker1.json").exists()
+    # Each process began with another shared stage: the worker trained the distance while the first
+    # process trained the skills (the worker's stages follow the first process's in the list).
+    stages = [s["stage"] for s in b["stages"]]
+    begins = [i + 1 for i, s in enumerate(stages) if s == "demos"]
+    assert len(begins) == 2, stages
+    assert stages[begins[0]] == "skill pretraining", stages
+    assert stages[begins[1]] == "distance pretraining", stages
 
 
 def test_a_failed_worker_stops_the_run_naming_its_seed_and_log(tmp_path):

@@ -213,12 +213,6 @@ std::string file_tail(const std::string& path, size_t chars) {
   }
 }
 
-std::string seed_list(const std::vector<uint64_t>& seeds) {
-  std::string s;
-  for (const uint64_t seed : seeds) s += (s.empty() ? "" : ",") + std::to_string(seed);
-  return s;
-}
-
 // This run's methods, plus those of an earlier result.json of the same settings that this run did
 // not redo; a file of other settings is set aside as result.replaced.json, not lost.
 void merge_earlier_methods(const Task& task, const std::vector<std::string>& order, const std::string& path,
@@ -262,6 +256,12 @@ void merge_earlier_methods(const Task& task, const std::vector<std::string>& ord
 }
 
 }  // namespace
+
+std::string seed_list(const std::vector<uint64_t>& seeds) {
+  std::string s;
+  for (const uint64_t seed : seeds) s += (s.empty() ? "" : ",") + std::to_string(seed);
+  return s;
+}
 
 std::string results_dir(const std::string& variant_dir, const std::string& finetune) {
   return finetune == "all" ? variant_dir : variant_dir + "/finetune-" + finetune;
@@ -467,6 +467,19 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     write_text_atomically(result_path, result_json(merged));
     return merged;
   };
+  // With several processes, the shared stages of this run's methods first, this process starting
+  // at its position among them (the first process at the first stage, worker k at the k-th), so
+  // that while one trains the skills another trains the distance instead of waiting on its lock.
+  // Every stage trains as it would on first use: the results are the same in any order.
+  if (is_worker || !workers.empty()) {
+    std::vector<SharedStage> shared;
+    for (const auto& name : o.methods)
+      for (const SharedStage& s : find_method(methods, name).shared_stages)
+        if (std::none_of(shared.begin(), shared.end(), [&](const SharedStage& t) { return t.name == s.name; }))
+          shared.push_back(s);
+    const size_t position = static_cast<size_t>(std::find(seeds.begin(), seeds.end(), own_seeds.front()) - seeds.begin());
+    for (size_t i = 0; i < shared.size(); ++i) shared[(position + i) % shared.size()].train(context);
+  }
   for (const auto& name : o.methods) {
     const Method& method = find_method(methods, name);
     MethodResult mr;
@@ -521,7 +534,13 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
     if (status != 0 || !fs::exists(w.result_file))
       throw Error(who + ": the worker process for seed " + seed_list(w.seeds) + " failed (exit status " +
                   std::to_string(status) + "); the end of its log, " + w.log + ":\n" + file_tail(w.log, 2000));
-    const VariantResult part = read_result(task, order, w.result_file);
+    nlohmann::json handed_over;
+    try {
+      handed_over = nlohmann::json::parse(read_text_file(w.result_file));
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(w.result_file + ": a worker's results are unreadable: " + e.what());
+    }
+    const VariantResult part = read_result(task, order, handed_over, w.result_file);
     for (const MethodResult& theirs : part.methods) {
       auto mine = std::find_if(result.methods.begin(), result.methods.end(),
                                [&](const MethodResult& m) { return m.method == theirs.method; });
@@ -538,12 +557,16 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
       fill_across_seeds(*mine);
     }
     // Per start, the reference's columns came first, then each method's in the run's order, as here.
-    const auto rows = nlohmann::json::parse(read_text_file(w.result_file)).at("per_start");
-    for (const std::string& name : o.methods)
-      for (const auto& row : rows)
-        if (row.at("method").get<std::string>() == name)
-          add_per_start_means(row.at("protocol").get<size_t>(), row.at("seed").get<uint64_t>(), name,
-                              row.at("means").get<std::vector<std::vector<double>>>());
+    try {
+      const auto& rows = handed_over.at("per_start");
+      for (const std::string& name : o.methods)
+        for (const auto& row : rows)
+          if (row.at("method").get<std::string>() == name)
+            add_per_start_means(row.at("protocol").get<size_t>(), row.at("seed").get<uint64_t>(), name,
+                                row.at("means").get<std::vector<std::vector<double>>>());
+    } catch (const nlohmann::json::exception& e) {
+      throw Error(w.result_file + ": a worker's per-start rows are unreadable: " + e.what());
+    }
     result.stages.insert(result.stages.end(), part.stages.begin(), part.stages.end());
     fs::remove(w.result_file);
   }

@@ -44,6 +44,9 @@ struct ReproductionOptions {
   std::string worker_result;
 };
 
+// Seeds as `--worker-seeds` reads them: "0,1,2".
+std::string seed_list(const std::vector<uint64_t>& seeds);
+
 // Where a variant's results go: <variant_dir> when every parameter is fine-tuned (the paper), and
 // <variant_dir>/finetune-<mode> otherwise, so the two settings keep separate results beside the
 // stages they share.

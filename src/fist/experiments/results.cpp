@@ -90,8 +90,18 @@ std::string result_json(const VariantResult& r) {
 }
 
 VariantResult read_result(const Task& task, const std::vector<std::string>& order, const std::string& path) {
+  nlohmann::json j;
   try {
-    const auto j = nlohmann::json::parse(read_text_file(path));
+    j = nlohmann::json::parse(read_text_file(path));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": not a result.json of fist reproduce " + task.name() + ": " + e.what());
+  }
+  return read_result(task, order, j, path);
+}
+
+VariantResult read_result(const Task& task, const std::vector<std::string>& order, const nlohmann::json& j,
+                          const std::string& path) {
+  try {
     if (!j.contains("task") || !j.contains("protocols"))
       throw Error("it has no task or protocols (written by an older fist: rerun fist reproduce " + task.name() + ")");
     VariantResult r;

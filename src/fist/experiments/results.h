@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "fist/evaluation/metric.h"
 
 namespace fist {
@@ -62,5 +64,8 @@ struct VariantResult {
 // naming the file and the missing key when `path` is not one.
 std::string result_json(const VariantResult& result);
 VariantResult read_result(const Task& task, const std::vector<std::string>& method_order, const std::string& path);
+// The same from the file's parsed contents (`path` names it in errors and gives the directory).
+VariantResult read_result(const Task& task, const std::vector<std::string>& method_order, const nlohmann::json& contents,
+                          const std::string& path);
 
 }  // namespace fist

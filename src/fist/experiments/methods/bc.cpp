@@ -10,20 +10,34 @@
 namespace fist {
 namespace {
 
+ActionTrainingConfig action_pretraining_config(const MethodContext& c, bool goal_conditioned) {
+  const SkillTrainingConfig skills = c.skill_finetune_config();
+  ActionTrainingConfig pre;
+  pre.model.goal_conditioned = goal_conditioned;
+  pre.steps = c.skill_pretraining_config().steps;  // the skill pretraining budget; reading it trains nothing
+  pre.seed = c.base_seed();
+  pre.threads = skills.threads;
+  pre.progress = skills.progress;
+  pre.grad_clip_norm = c.skill_pretraining_config().grad_clip_norm;  // the task's, as for its skills
+  return pre;
+}
+
+TrainingResult pretrain_action_policy(MethodContext& c, const std::string& kind, const ActionTrainingConfig& pre) {
+  return c.stage(kind + " pretraining", [&] {
+    return train_action_policy(c.data(), pre, c.stage_dir(kind, to_json(pre), c.data_key()));
+  });
+}
+
 Method action_method(std::string name, std::string description, bool goal_conditioned) {
   const std::string kind = goal_conditioned ? "goal_bc" : "bc";
+  std::vector<SharedStage> shared = {{kind + " pretraining", [goal_conditioned, kind](MethodContext& c) {
+                                        pretrain_action_policy(c, kind, action_pretraining_config(c, goal_conditioned));
+                                      }}};
+  if (goal_conditioned) shared.push_back(distance_pretraining_stage());
   return {std::move(name), std::move(description), [goal_conditioned, kind](MethodContext& c, int64_t max_batch) {
             const SkillTrainingConfig skills = c.skill_finetune_config();
-            ActionTrainingConfig pre;
-            pre.model.goal_conditioned = goal_conditioned;
-            pre.steps = c.skill_pretraining_config().steps;  // the skill pretraining budget; reading it trains nothing
-            pre.seed = c.base_seed();
-            pre.threads = skills.threads;
-            pre.progress = skills.progress;
-            pre.grad_clip_norm = c.skill_pretraining_config().grad_clip_norm;  // the task's, as for its skills
-            const TrainingResult p = c.stage(kind + " pretraining", [&] {
-              return train_action_policy(c.data(), pre, c.stage_dir(kind, to_json(pre), c.data_key()));
-            });
+            const ActionTrainingConfig pre = action_pretraining_config(c, goal_conditioned);
+            const TrainingResult p = pretrain_action_policy(c, kind, pre);
             ActionTrainingConfig tune = pre;
             tune.batch_size = skills.batch_size;
             tune.epochs = skills.epochs;
@@ -49,7 +63,8 @@ Method action_method(std::string name, std::string description, bool goal_condit
             return std::unique_ptr<BatchPolicy>(std::make_unique<ActionAgent>(
                 export_action_policy(*policy), c.demos().observation_dim(), c.demos().action_dim(), std::move(lookup),
                 max_batch, act));
-          }};
+          },
+          shared};
 }
 
 }  // namespace

@@ -27,13 +27,18 @@ FistPolicyOptions batch_options(const MethodContext& c, int64_t max_batch) {
 // The fine-tuned skills and distance with `adjust` applied to the paper's settings.
 Method fist_variant(std::string name, std::string description,
                              std::function<void(FistPolicyOptions&)> adjust) {
+  FistPolicyOptions probe;
+  adjust(probe);
+  std::vector<SharedStage> shared = {skill_pretraining_stage()};
+  if (probe.distance == LookupDistance::Learned) shared.push_back(distance_pretraining_stage());
   return {std::move(name), std::move(description), [adjust](MethodContext& c, int64_t max_batch) {
             FistPolicyOptions o = batch_options(c, max_batch);
             adjust(o);
             const std::string distance =
                 o.distance == LookupDistance::Learned ? c.finetuned_distance().model_path : std::string();
             return std::unique_ptr<BatchPolicy>(make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), o));
-          }};
+          },
+          shared};
 }
 
 }  // namespace
@@ -73,7 +78,8 @@ Method fist_from_anywhere_method() {
                                                        g.calibration_pairs, c.seed());
             return std::unique_ptr<BatchPolicy>(
                 std::make_unique<FromAnywherePolicy>(std::move(fist), nullptr, std::move(graph), near));
-          }};
+          },
+          {skill_pretraining_stage(), distance_pretraining_stage()}};
 }
 
 namespace {
@@ -85,14 +91,30 @@ struct PositionSkills {
 // Skills whose inverse model reads only the target's position (`relative`: as the offset from the
 // state's; `egocentric`: and no network reads the state's own position): pretrained and fine-tuned
 // as FIST's, in stages of their own (the inverse model's input differs).
-PositionSkills train_position_skills(MethodContext& c, int64_t position_dims, bool relative, bool egocentric = false) {
+SkillTrainingConfig position_skill_config(const MethodContext& c, int64_t position_dims, bool relative, bool egocentric) {
   SkillTrainingConfig pre = c.skill_pretraining_config();
   pre.model.inverse_goal_dims = position_dims;
   pre.model.inverse_goal_relative = relative;
   if (egocentric) pre.model.hidden_state_dims = position_dims;
-  const TrainingResult p = c.stage("skill pretraining (position targets)", [&] {
+  return pre;
+}
+
+TrainingResult pretrain_position_skills(MethodContext& c, const SkillTrainingConfig& pre) {
+  return c.stage("skill pretraining (position targets)", [&] {
     return train_skills(c.data(), pre, c.stage_dir("skills", to_json(pre), c.data_key()));
   });
+}
+
+// The pretraining as a shared stage, named by the inverse model's input.
+SharedStage position_skill_stage(int64_t position_dims, bool relative, bool egocentric) {
+  return {"skill pretraining (position targets: " + std::to_string(position_dims) + " dims" +
+              (relative ? ", relative" : "") + (egocentric ? ", egocentric" : "") + ")",
+          [=](MethodContext& c) { pretrain_position_skills(c, position_skill_config(c, position_dims, relative, egocentric)); }};
+}
+
+PositionSkills train_position_skills(MethodContext& c, int64_t position_dims, bool relative, bool egocentric = false) {
+  const SkillTrainingConfig pre = position_skill_config(c, position_dims, relative, egocentric);
+  const TrainingResult p = pretrain_position_skills(c, pre);
   SkillTrainingConfig tune = c.skill_finetune_config();
   tune.model = pre.model;
   const TrainingResult t = c.stage("skill fine-tuning (position targets)", [&] {
@@ -121,7 +143,8 @@ Method fist_position_targets_method(int64_t position_dims, bool relative, bool e
             const PositionSkills skills = train_position_skills(c, position_dims, relative || egocentric, egocentric);
             return std::unique_ptr<BatchPolicy>(make_skill_policy(
                 skills.finetuned, "", c.demos(), position_lookup_options(c, max_batch, position_dims)));
-          }};
+          },
+          {position_skill_stage(position_dims, relative || egocentric, egocentric)}};
 }
 
 // FIST from anywhere over places: the relative position-target skills, the look-up and the plan
@@ -163,7 +186,8 @@ Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
             const float near_demo_squared = 0;
             return std::unique_ptr<BatchPolicy>(std::make_unique<FromAnywherePolicy>(
                 std::move(fist), std::move(off_demo), std::move(graph), near_demo_squared));
-          }};
+          },
+          {position_skill_stage(position_dims, true, egocentric)}};
 }
 
 Method fist_euclidean_method() {
@@ -190,7 +214,8 @@ Method fist_no_finetune_method() {
           [](MethodContext& c, int64_t max_batch) {
             return std::unique_ptr<BatchPolicy>(make_skill_policy(
                 c.pretrained_skills().model_path, c.pretrained_distance().model_path, c.demos(), batch_options(c, max_batch)));
-          }};
+          },
+          {skill_pretraining_stage(), distance_pretraining_stage()}};
 }
 
 Method fist_no_pretrain_method() {
@@ -234,7 +259,8 @@ Method fist_one_shot_method() {
               return train_distance(c.data(), &one, dtune, c.stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
             });
             return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, one, batch_options(c, max_batch)));
-          }};
+          },
+          {skill_pretraining_stage(), distance_pretraining_stage()}};
 }
 
 }  // namespace fist

@@ -3,6 +3,13 @@
 
 namespace fist {
 
+SharedStage skill_pretraining_stage() {
+  return {"skill pretraining", [](MethodContext& c) { c.pretrained_skills(); }};
+}
+SharedStage distance_pretraining_stage() {
+  return {"distance pretraining", [](MethodContext& c) { c.pretrained_distance(); }};
+}
+
 const std::vector<Method>& generic_methods() {
   static const std::vector<Method> methods = {
       fist_method(),

@@ -7,6 +7,8 @@ namespace fist {
 namespace {
 
 Method spirl_variant(std::string name, std::string description, SkillSource source) {
+  std::vector<SharedStage> shared = {skill_pretraining_stage()};
+  if (source != SkillSource::StatePrior) shared.push_back(distance_pretraining_stage());
   return {std::move(name), std::move(description), [source](MethodContext& c, int64_t max_batch) {
             FistPolicyOptions o;
             o.max_batch = max_batch;
@@ -14,7 +16,8 @@ Method spirl_variant(std::string name, std::string description, SkillSource sour
             const std::string distance = source == SkillSource::StatePrior ? "" : c.finetuned_distance().model_path;
             if (source == SkillSource::StatePrior) o.distance = LookupDistance::Euclidean;  // no look-up at all
             return std::unique_ptr<BatchPolicy>(make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), o));
-          }};
+          },
+          shared};
 }
 
 }  // namespace
@@ -37,7 +40,8 @@ Method spirl_prior_finetune_method() {
             o.source = SkillSource::StatePrior;
             o.distance = LookupDistance::Euclidean;  // no look-up at all
             return std::unique_ptr<BatchPolicy>(make_skill_policy(f.model_path, "", c.demos(), o));
-          }};
+          },
+          {skill_pretraining_stage()}};
 }
 Method spirl_closest_method() {
   return spirl_variant("spirl-closest", "SPiRL (closest): z ~ p(z | the nearest demo state)",

@@ -129,7 +129,8 @@ Method ant_oracle_method(const AntMazeTaskConfig& config) {
                   }
                   scratch->observation(out);
                 }));
-          }};
+          },
+          {skill_pretraining_stage()}};
 }
 
 std::vector<std::vector<double>> demo_starts(const Dataset& demos) {

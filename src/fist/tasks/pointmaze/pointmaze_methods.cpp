@@ -27,7 +27,8 @@ Method fist_oracle_method(const PointMazeTaskConfig& task) {
                 std::move(skills), [oracle, target, horizon](const double* observation, double* out) {
                   oracle->predict(observation, target, horizon, out);
                 }));
-          }};
+          },
+          {skill_pretraining_stage()}};
 }
 
 // Offline data recorded with N(0, 1.5^2) instead of N(0, 0.5^2) on the controller's action (the
@@ -65,7 +66,8 @@ Method fist_noisy_data_method(const PointMazeTaskConfig& task) {
             po.max_batch = max_batch;
             return std::unique_ptr<BatchPolicy>(
                 make_skill_policy(f.model_path, c.finetuned_distance().model_path, c.demos(), po));
-          }};
+          },
+          {distance_pretraining_stage()}};
 }
 
 }  // namespace fist
