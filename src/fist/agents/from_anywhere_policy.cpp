@@ -43,6 +43,16 @@ void FromAnywherePolicy::set_leave_demo_squared(float leave_demo_squared) {
   leave_demo_squared_ = leave_demo_squared;
 }
 
+void FromAnywherePolicy::set_plan_lead(float lead, float max_cost) {
+  if (!(lead >= 0) || !(max_cost >= 0))
+    throw Error("FIST from anywhere: the plan's lead and its longest path must be at least 0 skills, got " +
+                std::to_string(lead) + " and " + std::to_string(max_cost));
+  lead_target_.resize(static_cast<size_t>(state_dim_));
+  if (lead > 0 && graph_->size() > 0) graph_->lead_target(0, graph_->state(0), lead, max_cost, lead_target_.data());  // checks the graph's distance
+  plan_lead_ = lead;
+  plan_lead_max_cost_ = max_cost;
+}
+
 void FromAnywherePolicy::trace_to(std::FILE* trace) {
   trace_ = trace;
   if (trace_) std::fprintf(trace_, "slot,step,x,y,plan,demo_d2,target_x,target_y,plan_cost\n");
@@ -98,6 +108,10 @@ void FromAnywherePolicy::select_targets(int64_t n, const double* observations) {
       // No path known, or no node near: FIST's own target.
       if (!graph_->reaches_demos(node) || node_d2_[static_cast<size_t>(i)] > far_squared) continue;
       const float* target = graph_->target(node);
+      if (plan_lead_ > 0) {
+        graph_->lead_target(node, off_states_.data() + i * S, plan_lead_, plan_lead_max_cost_, lead_target_.data());
+        target = lead_target_.data();
+      }
       std::copy(target, target + S, targets_.begin() + off_slots_[static_cast<size_t>(i)] * S);
       planned_[static_cast<size_t>(off_slots_[static_cast<size_t>(i)])] = 1;
       ++planned_steps_;

@@ -33,6 +33,10 @@ class FromAnywherePolicy final : public BatchPolicy {
   // farther than `leave_demo_squared` (at least near_demo_squared), so that at the edge of the
   // demos' reach it does not flip between the plan's target and the demo's at every step.
   void set_leave_demo_squared(float leave_demo_squared);
+  // Aim a planned slot at the first node along its path at least `lead` skills from the agent
+  // itself, within `max_cost` skills of path from its nearest node (ReplayGraph::lead_target_node;
+  // Euclidean graphs); 0 (the default): the node's own target.
+  void set_plan_lead(float lead, float max_cost);
   int64_t max_batch() const override { return fist_->max_batch(); }
   void reset(int64_t slot, uint64_t seed) override {
     fist_->reset(slot, seed);
@@ -64,6 +68,8 @@ class FromAnywherePolicy final : public BatchPolicy {
   int64_t state_dim_;
   float near_demo_squared_, leave_demo_squared_;
   bool progress_lookup_;
+  float plan_lead_ = 0, plan_lead_max_cost_ = 0;
+  std::vector<float> lead_target_;  // one slot's led target
   int64_t planned_steps_ = 0, steps_ = 0;
   std::vector<float> obs_f_, off_states_, demo_d2_, node_d2_, graph_cost_, embedded_;
   std::vector<std::pair<float, int64_t>> within_;

@@ -108,6 +108,9 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
                                                derive_seed(options.seed, 2), options.euclidean_dims),
                        1e-12f);
 
+  distance_ = distance;
+  state_dim_ = S;
+  euclidean_dims_ = options.euclidean_dims;
   nodes_ = std::make_unique<NearestStates>(std::move(states), S, distance, std::move(encoder),
                                            max_batch, "replay graph", options.euclidean_dims);
   const int64_t N = nodes_->size();
@@ -178,6 +181,52 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
       n = one_skill;
     target_[static_cast<size_t>(u)] = n;
   }
+  next_ = std::move(next);
+  next_cost_ = std::move(next_cost);
+}
+
+void ReplayGraph::lead_target(int64_t node, const float* state, float lead, float max_cost, float* out) const {
+  if (distance_ != LookupDistance::Euclidean)
+    throw Error("replay graph: a target led from the agent's own state needs the Euclidean distance");
+  if (node < 0 || node >= size()) throw Error("replay graph: node " + std::to_string(node) + " out of range");
+  const int64_t S = state_dim_, dims = euclidean_dims_ > 0 ? std::min(euclidean_dims_, S) : S;
+  const float lead_squared = lead * lead * skill_r2_;
+  auto squared_from_state = [&](const float* s) {
+    float d2 = 0.f;
+    for (int64_t k = 0; k < dims; ++k) d2 += (s[k] - state[k]) * (s[k] - state[k]);
+    return d2;
+  };
+  int64_t n = node;
+  float travelled = 0.f;
+  for (int hops = 0; hops < 256; ++hops) {
+    const float* a = nodes_->state(n);
+    if (squared_from_state(a) >= lead_squared) break;  // only the nearest node itself: aim at it
+    const int64_t v = next_[static_cast<size_t>(n)];
+    if (v < 0) break;
+    const float* b = nodes_->state(v);
+    const float cost = next_cost_[static_cast<size_t>(n)];
+    float f = 1.f;  // how far along the edge a -> b the target lies
+    if (squared_from_state(b) >= lead_squared) {
+      // The point a + f (b - a) at the lead's distance: |a - x + f (b - a)|^2 = L^2, the larger root
+      // (a is nearer than L and b not, so one root lies in [0, 1]).
+      float ab = 0.f, ax_ab = 0.f, ax = 0.f;
+      for (int64_t k = 0; k < dims; ++k) {
+        const float d = b[k] - a[k], e = a[k] - state[k];
+        ab += d * d, ax_ab += e * d, ax += e * e;
+      }
+      if (ab > 0.f) f = std::clamp((-ax_ab + std::sqrt(std::max(0.f, ax_ab * ax_ab - ab * (ax - lead_squared)))) / ab, 0.f, 1.f);
+    }
+    const bool capped = cost > 0.f && travelled + f * cost > max_cost;
+    if (capped) f = std::max(0.f, (max_cost - travelled) / cost);
+    if (f < 1.f || capped) {
+      for (int64_t k = 0; k < S; ++k) out[k] = a[k] + f * (b[k] - a[k]);
+      return;
+    }
+    travelled += cost;
+    n = v;
+  }
+  const float* s = nodes_->state(n);
+  std::copy(s, s + S, out);
 }
 
 }  // namespace fist

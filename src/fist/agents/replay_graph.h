@@ -66,6 +66,14 @@ class ReplayGraph {
   bool reaches_demos(int64_t node) const { return cost_[static_cast<size_t>(node)] < kUnreached; }
   float cost_to_goal(int64_t node) const { return cost_[static_cast<size_t>(node)]; }
   const float* target(int64_t node) const { return nodes_->state(target_[static_cast<size_t>(node)]); }
+  // The target for an agent at `state` whose nearest node is `node` (Euclidean graphs only): the
+  // point of the path `lead` skills from the state itself, so that an agent ahead of its nearest
+  // node still aims a whole skill on (nodes lie about a skill apart along a path, so a node's own
+  // target is anywhere from none to one skill ahead of the agent). The point lies between two
+  // nodes, every coordinate interpolated linearly (for skills whose inverse model reads the
+  // target's position alone), and no further than `max_cost` skills of path from the node, so a
+  // bend keeps it near; the last node within that reach if none is `lead` away. Writes [S] to `out`.
+  void lead_target(int64_t node, const float* state, float lead, float max_cost, float* out) const;
   int64_t target_node(int64_t node) const { return target_[static_cast<size_t>(node)]; }
   bool is_demo_node(int64_t node) const { return node >= offline_nodes_; }
   const float* state(int64_t node) const { return nodes_->state(node); }
@@ -79,6 +87,10 @@ class ReplayGraph {
   std::unique_ptr<NearestStates> nodes_;
   std::vector<float> cost_;
   std::vector<int64_t> target_;
+  std::vector<int64_t> next_;      // the next node along the path (-1 at its end or where none is known)
+  std::vector<float> next_cost_;   // that edge's cost in skills
+  LookupDistance distance_ = LookupDistance::Euclidean;
+  int64_t state_dim_ = 0, euclidean_dims_ = 0;
 };
 
 }  // namespace fist

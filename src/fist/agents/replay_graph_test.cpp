@@ -106,6 +106,32 @@ TEST(ReplayGraph, TargetsLieTwoSkillsAheadWhereThePathRunsStraightAndOneBeforeAC
   EXPECT_NEAR(corner[1], 10.f, 1e-4);
 }
 
+TEST(ReplayGraph, ALedTargetLiesASkillFromTheAgentWithinTheLongestPath) {
+  const Scene scene;
+  ReplayGraph g = scene.graph();
+  auto led = [&](float x, float y, float max_cost) {
+    const float agent[2] = {x, y};
+    std::array<float, 2> out{};
+    g.lead_target(nearest(g, x, y), agent, 1.f, max_cost, out.data());
+    return out;
+  };
+  // 0.4 skills past its nearest node (0, 5), whose own target (0, 6) is 0.6 skills away: the led
+  // target is a whole skill ahead, between nodes.
+  EXPECT_NEAR(g.target(nearest(g, 0.f, 5.4f))[1], 6.f, 1e-4);
+  EXPECT_NEAR(led(0.f, 5.4f, 1.5f)[0], 0.f, 1e-4);
+  EXPECT_NEAR(led(0.f, 5.4f, 1.5f)[1], 6.4f, 1e-3);
+  // No further than the longest path allows: one skill of path from the node.
+  EXPECT_NEAR(led(0.f, 5.4f, 1.f)[1], 6.f, 1e-3);
+  // Before the corner the path turns right at (0, 10): a skill from the agent lies 0.8 along the
+  // turn; 1.5 skills of path from the node (0, 9) keep it at 0.5.
+  const auto round = led(0.f, 9.4f, 2.5f);
+  EXPECT_NEAR(round[0], 0.8f, 1e-3);
+  EXPECT_NEAR(round[1], 10.f, 1e-3);
+  const auto near_bend = led(0.f, 9.4f, 1.5f);
+  EXPECT_NEAR(near_bend[0], 0.5f, 1e-2);
+  EXPECT_NEAR(near_bend[1], 10.f, 1e-3);
+}
+
 TEST(ReplayGraph, StatesTheDataOnlyLeavesAwayFromTheDemosHaveNoPlan) {
   const Scene scene;
   ReplayGraph g = scene.graph();

@@ -81,6 +81,10 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("plan-ahead", "2", "skills along the plan its target lies where the path runs straight (with --plan-data)")
       .option("plan-straightness", "0.8", "a path runs straight where its target is at least this fraction of the "
               "path's length away; else the target is one skill along (with --plan-data)")
+      .option("plan-lead", "0", "with --plan-data and --plan-distance euclidean: aim at the first node along the path at "
+              "least this many skills from the agent itself (0: the nearest node's own target, --plan-ahead)")
+      .option("plan-lead-max", "1.5", "with --plan-lead: look no further than this many skills of path from the nearest "
+              "node")
       .option("plan-near", "1", "with --plan-data: FIST's own look-up acts where the nearest demo state is within this many "
               "skills (the median distance of data states H apart); 0 follows the plan everywhere it reaches")
       .option("plan-leave", "", "with --plan-data: once near the demos, keep their target until the nearest demo state is "
@@ -200,6 +204,9 @@ int evaluate_task(const Task& task, const Argv& argv) {
       auto anywhere = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph),
                                                            near_squared, plan_lookup == "progress");
       anywhere->set_leave_demo_squared(static_cast<float>(plan_leave * plan_leave) * near);
+      if (args.number("plan-lead") > 0 && plan_distance != LookupDistance::Euclidean)
+        throw Error("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
+      anywhere->set_plan_lead(static_cast<float>(args.number("plan-lead")), static_cast<float>(args.number("plan-lead-max")));
       if (!args.str("plan-trace").empty()) {
         const std::filesystem::path trace_path(args.str("plan-trace"));
         if (trace_path.has_parent_path()) std::filesystem::create_directories(trace_path.parent_path());
