@@ -33,9 +33,9 @@ class FromAnywherePolicy final : public BatchPolicy {
   // farther than `leave_demo_squared` (at least near_demo_squared), so that at the edge of the
   // demos' reach it does not flip between the plan's target and the demo's at every step.
   void set_leave_demo_squared(float leave_demo_squared);
-  // Aim a planned slot at the first node along its path at least `lead` skills from the agent
-  // itself, within `max_cost` skills of path from its nearest node (ReplayGraph::lead_target_node;
-  // Euclidean graphs); 0 (the default): the node's own target.
+  // Aim a planned slot at the point of its path `lead` skills from the agent itself, within
+  // `max_cost` skills of path from its nearest node (ReplayGraph::lead_target; Euclidean graphs);
+  // 0 (the default): the node's own target.
   void set_plan_lead(float lead, float max_cost);
   int64_t max_batch() const override { return fist_->max_batch(); }
   void reset(int64_t slot, uint64_t seed) override {

@@ -190,12 +190,15 @@ void ReplayGraph::lead_target(int64_t node, const float* state, float lead, floa
     throw Error("replay graph: a target led from the agent's own state needs the Euclidean distance");
   if (node < 0 || node >= size()) throw Error("replay graph: node " + std::to_string(node) + " out of range");
   const int64_t S = state_dim_, dims = euclidean_dims_ > 0 ? std::min(euclidean_dims_, S) : S;
-  const float lead_squared = lead * lead * skill_r2_;
-  auto squared_from_state = [&](const float* s) {
+  auto squared_from = [&](const float* s, const float* x) {
     float d2 = 0.f;
-    for (int64_t k = 0; k < dims; ++k) d2 += (s[k] - state[k]) * (s[k] - state[k]);
+    for (int64_t k = 0; k < dims; ++k) d2 += (s[k] - x[k]) * (s[k] - x[k]);
     return d2;
   };
+  auto squared_from_state = [&](const float* s) { return squared_from(s, state); };
+  // A skill here is the step from the node to its own target: the data's pace at this place (the
+  // median over all data, skill_radius_squared(), counts a controller idling at its goal).
+  const float lead_squared = lead * lead * squared_from(nodes_->state(node), target(node));
   int64_t n = node;
   float travelled = 0.f;
   for (int hops = 0; hops < 256; ++hops) {

@@ -67,7 +67,8 @@ class ReplayGraph {
   float cost_to_goal(int64_t node) const { return cost_[static_cast<size_t>(node)]; }
   const float* target(int64_t node) const { return nodes_->state(target_[static_cast<size_t>(node)]); }
   // The target for an agent at `state` whose nearest node is `node` (Euclidean graphs only): the
-  // point of the path `lead` skills from the state itself, so that an agent ahead of its nearest
+  // point of the path `lead` skills from the state itself (a skill: the distance from the node to
+  // its own target), so that an agent ahead of its nearest
   // node still aims a whole skill on (nodes lie about a skill apart along a path, so a node's own
   // target is anywhere from none to one skill ahead of the agent). The point lies between two
   // nodes, every coordinate interpolated linearly (for skills whose inverse model reads the

@@ -81,10 +81,11 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("plan-ahead", "2", "skills along the plan its target lies where the path runs straight (with --plan-data)")
       .option("plan-straightness", "0.8", "a path runs straight where its target is at least this fraction of the "
               "path's length away; else the target is one skill along (with --plan-data)")
-      .option("plan-lead", "0", "with --plan-data and --plan-distance euclidean: aim at the first node along the path at "
-              "least this many skills from the agent itself (0: the nearest node's own target, --plan-ahead)")
-      .option("plan-lead-max", "1.5", "with --plan-lead: look no further than this many skills of path from the nearest "
-              "node")
+      .option("plan-lead", "0", "with --plan-data and --plan-distance euclidean: aim at the point of the path this many "
+              "skills from the agent itself, a skill being the step from its nearest node to that node's target (0: the "
+              "node's own target, --plan-ahead)")
+      .option("plan-lead-max", "1.5", "with --plan-lead: look no further than this many skills of path (as the graph "
+              "costs them) from the nearest node")
       .option("plan-near", "1", "with --plan-data: FIST's own look-up acts where the nearest demo state is within this many "
               "skills (the median distance of data states H apart); 0 follows the plan everywhere it reaches")
       .option("plan-leave", "", "with --plan-data: once near the demos, keep their target until the nearest demo state is "
