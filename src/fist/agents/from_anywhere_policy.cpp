@@ -47,8 +47,9 @@ void FromAnywherePolicy::set_plan_lead(float lead, float max_cost) {
   if (!(lead >= 0) || !(max_cost >= 0))
     throw Error("FIST from anywhere: the plan's lead and its longest path must be at least 0 skills, got " +
                 std::to_string(lead) + " and " + std::to_string(max_cost));
+  if (lead > 0 && graph_->distance() != LookupDistance::Euclidean)
+    throw Error("FIST from anywhere: a plan target led from the agent needs a graph over the Euclidean distance");
   lead_target_.resize(static_cast<size_t>(state_dim_));
-  if (lead > 0 && graph_->size() > 0) graph_->lead_target(0, graph_->state(0), lead, max_cost, lead_target_.data());  // checks the graph's distance
   plan_lead_ = lead;
   plan_lead_max_cost_ = max_cost;
 }

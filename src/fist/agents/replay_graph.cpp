@@ -108,9 +108,6 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
                                                derive_seed(options.seed, 2), options.euclidean_dims),
                        1e-12f);
 
-  distance_ = distance;
-  state_dim_ = S;
-  euclidean_dims_ = options.euclidean_dims;
   nodes_ = std::make_unique<NearestStates>(std::move(states), S, distance, std::move(encoder),
                                            max_batch, "replay graph", options.euclidean_dims);
   const int64_t N = nodes_->size();
@@ -186,19 +183,19 @@ ReplayGraph::ReplayGraph(const Dataset& data, const std::vector<Episode>& data_e
 }
 
 void ReplayGraph::lead_target(int64_t node, const float* state, float lead, float max_cost, float* out) const {
-  if (distance_ != LookupDistance::Euclidean)
+  if (distance() != LookupDistance::Euclidean)
     throw Error("replay graph: a target led from the agent's own state needs the Euclidean distance");
   if (node < 0 || node >= size()) throw Error("replay graph: node " + std::to_string(node) + " out of range");
-  const int64_t S = state_dim_, dims = euclidean_dims_ > 0 ? std::min(euclidean_dims_, S) : S;
-  auto squared_from = [&](const float* s, const float* x) {
+  // Euclidean look-up vectors are the states' leading coordinates, embed_dim() of them.
+  const int64_t S = nodes_->state_dim(), dims = nodes_->embed_dim();
+  auto squared_from_state = [&](const float* s) {
     float d2 = 0.f;
-    for (int64_t k = 0; k < dims; ++k) d2 += (s[k] - x[k]) * (s[k] - x[k]);
+    for (int64_t k = 0; k < dims; ++k) d2 += (s[k] - state[k]) * (s[k] - state[k]);
     return d2;
   };
-  auto squared_from_state = [&](const float* s) { return squared_from(s, state); };
   // A skill here is the step from the node to its own target: the data's pace at this place (the
   // median over all data, skill_radius_squared(), counts a controller idling at its goal).
-  const float lead_squared = lead * lead * squared_from(nodes_->state(node), target(node));
+  const float lead_squared = lead * lead * nodes_->squared_distance(node, target_node(node));
   int64_t n = node;
   float travelled = 0.f;
   for (int hops = 0; hops < 256; ++hops) {

@@ -49,6 +49,7 @@ class ReplayGraph {
               const ReplayGraphOptions& options, int64_t max_batch);
 
   int64_t size() const { return nodes_->size(); }
+  LookupDistance distance() const { return nodes_->distance(); }
   int64_t offline_nodes() const { return offline_nodes_; }
   // Squared distances: the median between data states `link_steps` apart (nodes closer are
   // linked) and H apart (one skill).
@@ -90,8 +91,6 @@ class ReplayGraph {
   std::vector<int64_t> target_;
   std::vector<int64_t> next_;      // the next node along the path (-1 at its end or where none is known)
   std::vector<float> next_cost_;   // that edge's cost in skills
-  LookupDistance distance_ = LookupDistance::Euclidean;
-  int64_t state_dim_ = 0, euclidean_dims_ = 0;
 };
 
 }  // namespace fist
