@@ -1,6 +1,7 @@
 // `fist antmaze ...`: the AntMaze ant, its goal-reaching controller and its data.
 #include <algorithm>
 #include <cstdio>
+#include <string>
 #include <thread>
 
 #include "fist/cli/args.h"
@@ -16,6 +17,34 @@ namespace {
 
 int default_workers() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
+std::string format_number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
+
+// The trot's and the route's settings, shared by every command that walks the controller.
+void add_navigator_options(Args& args) {
+  const AntNavigatorConfig d;
+  args.option("hip-amplitude", format_number(d.gait.hip_amplitude), "rad, of the hip swing along the walking direction")
+      .option("gait-frequency", format_number(d.gait.frequency), "Hz: scales the hip velocities when the phase is read")
+      .option("phase-lead", format_number(d.gait.phase_lead), "rad: hips are driven toward the phase this far ahead")
+      .option("ankle-stance", format_number(d.gait.ankle_stance), "rad: the ankle in stance (foot pressed down)")
+      .option("ankle-swing", format_number(d.gait.ankle_swing), "rad: the ankle in swing (foot lifted)")
+      .option("reach-radius", format_number(d.reach_radius), "m: a waypoint this near counts as reached");
+}
+
+AntNavigatorConfig navigator_config(const Args& args) {
+  AntNavigatorConfig c;
+  c.gait.hip_amplitude = args.number("hip-amplitude");
+  c.gait.frequency = args.number("gait-frequency");
+  c.gait.phase_lead = args.number("phase-lead");
+  c.gait.ankle_stance = args.number("ankle-stance");
+  c.gait.ankle_swing = args.number("ankle-swing");
+  c.reach_radius = args.number("reach-radius");
+  return c;
+}
+
 int controller_command(const Argv& argv) {
   Args args("fist antmaze controller [--pairs N] [--noise SD] [options]",
             "Measures the goal-reaching controller (a trot steered along the maze's grid) between random "
@@ -28,6 +57,7 @@ int controller_command(const Argv& argv) {
       .option("workers", std::to_string(default_workers()), "threads, each running whole pairs")
       .option("json", "", "write the summary and every pair here (JSON)")
       .flag("list", "print every pair, not only the failed ones");
+  add_navigator_options(args);
   if (!args.parse(argv)) return 0;
   const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
   AntNavigatorTrialConfig c;
@@ -36,6 +66,7 @@ int controller_command(const Argv& argv) {
   c.action_noise = args.number("noise");
   c.max_steps = static_cast<int>(args.integer("max-steps"));
   c.workers = static_cast<int>(args.integer("workers"));
+  c.navigator = navigator_config(args);
   Progress progress("controller", c.pairs, "pairs");
   const AntNavigatorTrialSummary s = run_ant_navigator_trials(layout, c, &progress);
   progress.finish();
@@ -70,6 +101,7 @@ int data_command(const Argv& argv) {
       .option("workers", std::to_string(default_workers()), "threads, each making whole shards")
       .option("precision", "float32", "float32 (D4RL's) or float64")
       .flag("gzip", "compress the HDF5 files");
+  add_navigator_options(args);
   if (!args.parse(argv)) return 0;
   const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
   AntMazeDataConfig c;
@@ -81,6 +113,7 @@ int data_command(const Argv& argv) {
   c.episode.rows = static_cast<int>(args.integer("rows"));
   c.episode.action_noise = args.number("noise");
   c.episode.precision = parse_precision(args.str("precision"));
+  c.episode.navigator = navigator_config(args);
   const AntMazeDataSummary s = generate_antmaze_dataset(layout, args.str("out"), c);
   std::printf("%lld rows, %lld episodes on maze %s (%d shards made, %d kept) in %.1f s; %lld episodes reached "
               "their goal (mean %.1f steps), %lld with a fall\n",
@@ -103,6 +136,7 @@ int demos_command(const Argv& argv) {
       .option("min-length", "100", "shorter demos are discarded")
       .option("max-steps", "1000", "a demo that has not arrived by then is discarded")
       .option("precision", "float32", "float32 or float64");
+  add_navigator_options(args);
   if (!args.parse(argv)) return 0;
   const MazeRegion& region = maze_region(args.str("region"));
   AntMazeDemoConfig c;
@@ -112,6 +146,7 @@ int demos_command(const Argv& argv) {
   c.min_length = static_cast<int>(args.integer("min-length"));
   c.max_steps = static_cast<int>(args.integer("max-steps"));
   c.precision = parse_precision(args.str("precision"));
+  c.navigator = navigator_config(args);
   const Dataset demos = generate_antmaze_demos(MazeLayout::resolve(args.str("layout")),
                                                MazeLayout::builtin(region.blocked_layout), region.target, c);
   write_d4rl(args.str("out"), demos);

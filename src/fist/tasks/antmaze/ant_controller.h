@@ -14,9 +14,12 @@
 namespace fist {
 
 struct AntGaitConfig {
-  double hip_amplitude = 0.5;      // rad, of the hip swing along the walking direction
-  double frequency = 0.5;          // Hz: scales the hip velocities when the phase is read
-  double phase_lead = 1.2;         // rad: hips are driven toward the phase this far ahead
+  // The swing's amplitude exceeds the hips' +-30 degrees, so their targets are a flattened cosine:
+  // with the lead and frequency below, 1.4x the speed of a 0.5 rad swing, still without falls
+  // (docs/design.md, AntMaze controller).
+  double hip_amplitude = 1.0;      // rad, of the hip swing along the walking direction
+  double frequency = 0.35;         // Hz: scales the hip velocities when the phase is read
+  double phase_lead = 1.4;         // rad: hips are driven toward the phase this far ahead
   double ankle_stance = 0.9;       // rad magnitude of the ankle in stance (foot pressed down)
   double ankle_swing = 0.52;       // rad magnitude of the ankle in swing (foot lifted)
   double p_gain = 40.0;            // torque = clip(p (target - q) - d qdot, +-30)

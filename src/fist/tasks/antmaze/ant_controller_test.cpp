@@ -17,7 +17,7 @@ MazeLayout open_room() {
 
 }  // namespace
 
-TEST(AntGait, WalksEveryWayWithoutTurningOrFalling) {
+TEST(AntGait, WalksEveryWayAtOverSevenTenthsOfAMetreASecondWithoutTurningOrFalling) {
   const MazeLayout room = open_room();
   const AntGait gait;
   for (int k = 0; k < 8; ++k) {
@@ -38,7 +38,7 @@ TEST(AntGait, WalksEveryWayWithoutTurningOrFalling) {
     const auto p = env.position();
     const double progress = (p[0] - 14.0) * d[0] + (p[1] - 14.0) * d[1];
     EXPECT_FALSE(fell) << "direction " << k;
-    EXPECT_GT(progress / 10.0, 0.4) << "direction " << k << ": m/s along the direction";
+    EXPECT_GT(progress / 10.0, 0.7) << "direction " << k << ": m/s along the direction";
   }
 }
 
