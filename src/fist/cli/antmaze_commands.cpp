@@ -31,6 +31,8 @@ void add_navigator_options(Args& args) {
       .option("phase-lead", format_number(d.gait.phase_lead), "rad: hips are driven toward the phase this far ahead")
       .option("ankle-stance", format_number(d.gait.ankle_stance), "rad: the ankle in stance (foot pressed down)")
       .option("ankle-swing", format_number(d.gait.ankle_swing), "rad: the ankle in swing (foot lifted)")
+      .option("turn-gain", format_number(d.gait.turn_gain),
+              "rad of hip swing per rad the walking direction lies off the torso's nearest axis (0: no turning)")
       .option("reach-radius", format_number(d.reach_radius), "m: a waypoint this near counts as reached");
 }
 
@@ -41,6 +43,7 @@ AntNavigatorConfig navigator_config(const Args& args) {
   c.gait.phase_lead = args.number("phase-lead");
   c.gait.ankle_stance = args.number("ankle-stance");
   c.gait.ankle_swing = args.number("ankle-swing");
+  c.gait.turn_gain = args.number("turn-gain");
   c.reach_radius = args.number("reach-radius");
   return c;
 }

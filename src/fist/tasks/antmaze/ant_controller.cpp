@@ -82,11 +82,18 @@ void AntGait::act(const double* obs, const std::array<double, 2>& direction, dou
   double phase = 0;
   if (weight > 1e-9) phase = std::atan2(-rate / (omega * weight), along / weight);
   const double target_phase = phase + c.phase_lead;
+  // The same swing on every hip yaws the torso; it is orthogonal to the walking pattern (the legs'
+  // tangents sum to zero), so the phase reading above does not see it.
+  double turn = 0;
+  if (!stand && c.turn_gain != 0) {
+    const double quarter = kPi / 2, heading = std::atan2(by, bx);
+    turn = c.turn_gain * (heading - quarter * std::round(heading / quarter));
+  }
   for (int k = 0; k < 4; ++k) {
     const LegGeometry& g = legs()[k];
     const double q = obs[g.hip_qpos], qdot = obs[15 + g.hip_qvel];
-    const double hip_target =
-        std::clamp(c.hip_amplitude * leg_weight[k] * g.pair * std::cos(target_phase), -kHipLimit, kHipLimit);
+    const double hip_target = std::clamp((c.hip_amplitude * leg_weight[k] + turn) * g.pair * std::cos(target_phase),
+                                         -kHipLimit, kHipLimit);
     // Stance while the foot sweeps backward along the walking direction: pair * sin(phase) > 0.
     const double stance = stand ? 1.0 : (g.pair * std::sin(target_phase) > 0 ? 1.0 : 0.0);
     const double ankle_target =

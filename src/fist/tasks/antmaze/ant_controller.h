@@ -22,6 +22,10 @@ struct AntGaitConfig {
   double phase_lead = 1.4;         // rad: hips are driven toward the phase this far ahead
   double ankle_stance = 0.9;       // rad magnitude of the ankle in stance (foot pressed down)
   double ankle_swing = 0.52;       // rad magnitude of the ankle in swing (foot lifted)
+  // rad of hip swing, in phase with the walk, per rad that the walking direction lies off the
+  // torso's nearest axis (between two legs, where all four push; along a leg's diagonal only two
+  // do): turns the torso toward it. 0 walks without turning (data version 2).
+  double turn_gain = 0.5;
   double p_gain = 40.0;            // torque = clip(p (target - q) - d qdot, +-30)
   double d_gain = 4.0;
 };

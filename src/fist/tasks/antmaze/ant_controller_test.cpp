@@ -15,9 +15,30 @@ MazeLayout open_room() {
   return MazeLayout::parse(text + "##########", "room");
 }
 
+// How far (rad) the walking direction lies off the torso's nearest axis after walking 10 s along
+// the world's diagonal from a start facing +x, i.e. along a leg's diagonal.
+double misalignment_after_walking_diagonally(const AntGaitConfig& config) {
+  const AntGait gait(config);
+  AntMaze env(open_room());
+  Rng rng(3);
+  env.reset_at(14.0, 14.0, rng);
+  const std::array<double, 2> d{std::sqrt(0.5), std::sqrt(0.5)};
+  double obs[29], action[8];
+  for (int t = 0; t < 100; ++t) {
+    env.observation(obs);
+    gait.act(obs, d, action);
+    env.step(action);
+  }
+  env.observation(obs);
+  const double w = obs[3], x = obs[4], y = obs[5], z = obs[6];
+  const double yaw = std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+  const double quarter = 3.14159265358979323846 / 2, heading = std::atan2(d[1], d[0]) - yaw;
+  return std::abs(heading - quarter * std::round(heading / quarter));
+}
+
 }  // namespace
 
-TEST(AntGait, WalksEveryWayAtOverSevenTenthsOfAMetreASecondWithoutTurningOrFalling) {
+TEST(AntGait, WalksEveryWayAtOverSevenTenthsOfAMetreASecondWithoutFalling) {
   const MazeLayout room = open_room();
   const AntGait gait;
   for (int k = 0; k < 8; ++k) {
@@ -40,6 +61,17 @@ TEST(AntGait, WalksEveryWayAtOverSevenTenthsOfAMetreASecondWithoutTurningOrFalli
     EXPECT_FALSE(fell) << "direction " << k;
     EXPECT_GT(progress / 10.0, 0.7) << "direction " << k << ": m/s along the direction";
   }
+}
+
+TEST(AntGait, TurnsItsTorsoSoThatTheWalkLiesBetweenTwoLegs) {
+  AntGaitConfig straight;
+  straight.turn_gain = 0;
+  // From pi/4 off: the turning trot ends within 0.2 rad of an axis, half or less of what the
+  // torso's own drift leaves without turning.
+  const double turning = misalignment_after_walking_diagonally(AntGaitConfig{});
+  const double not_turning = misalignment_after_walking_diagonally(straight);
+  EXPECT_LT(turning, 0.2);
+  EXPECT_LT(turning, 0.5 * not_turning);
 }
 
 TEST(AntNavigator, ReachesAGoalTwoCellsAwayWithTheDatasNoise) {

@@ -148,6 +148,7 @@ AntMazeDataSummary generate_antmaze_dataset(const MazeLayout& layout, const std:
         {"phase_lead", n.gait.phase_lead},
         {"ankle_stance", n.gait.ankle_stance},
         {"ankle_swing", n.gait.ankle_swing},
+        {"turn_gain", n.gait.turn_gain},
         {"p_gain", n.gait.p_gain},
         {"d_gain", n.gait.d_gain}}}};
   const int64_t shards = (config.episodes + config.episodes_per_shard - 1) / config.episodes_per_shard;

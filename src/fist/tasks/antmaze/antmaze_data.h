@@ -16,8 +16,8 @@ namespace fist {
 class AntMazeModel;
 
 // Part of every cached data stage's key: bump when a change to the generator changes its data.
-constexpr int kAntMazeDataGeneratorVersion = 2;
-constexpr int kAntMazeDemoGeneratorVersion = 2;
+constexpr int kAntMazeDataGeneratorVersion = 3;
+constexpr int kAntMazeDemoGeneratorVersion = 3;
 
 struct AntMazeEpisodeConfig {
   int rows = 1001;            // per episode; the last is a timeout (D4RL's 1,001)
