@@ -35,6 +35,14 @@ std::vector<std::string> split_list(const std::string& list) {
   return items;
 }
 
+// --finetune-epochs: 0 when unset or the budget's own (results then stay where the budget's go).
+int finetune_epochs_option(const Args& args, const Budget& budget) {
+  if (args.str("finetune-epochs").empty()) return 0;
+  const int64_t epochs = args.integer("finetune-epochs");
+  if (epochs < 1) throw Error("--finetune-epochs must be at least 1, got " + args.str("finetune-epochs"));
+  return epochs == static_cast<int64_t>(budget.finetune_epochs) ? 0 : static_cast<int>(epochs);
+}
+
 std::string check_finetune(const std::string& finetune) {
   if (finetune != "all" && finetune != "inverse")
     throw Error("--finetune must be all or inverse, got '" + finetune + "'");
@@ -55,6 +63,9 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("seed", "0", "random seed of every stage")
       .option("threads", "1", "torch threads for training")
       .option("finetune", "all", "fine-tune all parameters (the paper) or only the priors (inverse)")
+      .option("finetune-epochs", "",
+              "epochs of skill fine-tuning over the demos' windows (default: the budget's); other epochs than the "
+              "budget's keep their results in <" + kind + ">/finetune-epochs-<N>, beside the shared stages")
       .option("methods", "fist", "comma-separated methods, or all: " + joined(method_names(task), ", "))
       .option("seeds", "3", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
       .option("starts", "", "start states a drawn protocol draws per evaluation seed (default: the budget's)")
@@ -86,6 +97,8 @@ int reproduce_task(const Task& task, const Argv& argv) {
   o.seed = args.seed("seed");
   o.threads = static_cast<int>(args.integer("threads"));
   o.finetune = check_finetune(args.str("finetune"));
+  o.finetune_epochs = finetune_epochs_option(args, o.budget);
+  if (o.finetune_epochs > 0) o.budget.finetune_epochs = o.finetune_epochs;
   o.progress = !args.is_set("quiet");
   o.methods = parse_method_list(task_method_list(task), args.str("methods"));
   o.seeds = static_cast<int>(args.integer("seeds"));
@@ -108,9 +121,10 @@ int reproduce_task(const Task& task, const Argv& argv) {
     if (variants.size() != 1) throw Error("--worker-seeds runs one " + kind + ": name it with --" + kind);
   }
   // A worker is this command again for some seeds, with every setting that decides its results.
-  o.worker_command = [&args, &task, kind, budget = o.budget](const std::string& variant,
-                                                            const std::vector<uint64_t>& seeds,
-                                                            const std::string& result_file) {
+  // (It reads the options when called, after every override below.)
+  o.worker_command = [&args, &task, kind, &o](const std::string& variant, const std::vector<uint64_t>& seeds,
+                                             const std::string& result_file) {
+    const Budget& budget = o.budget;
     std::vector<std::string> argv = {std::filesystem::read_symlink("/proc/self/exe").string(),
                                      "reproduce", task.name(), "--" + kind, variant,
                                      "--budget", budget.name, "--work-dir", args.str("work-dir"),
@@ -119,6 +133,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
                                      "--seeds", args.str("seeds"), "--starts", std::to_string(budget.eval_starts),
                                      "--runs", std::to_string(budget.eval_runs),
                                      "--worker-seeds", seed_list(seeds), "--worker-result", result_file};
+    if (o.finetune_epochs > 0) argv.insert(argv.end(), {"--finetune-epochs", std::to_string(o.finetune_epochs)});
     if (!args.str("demos").empty()) argv.insert(argv.end(), {"--demos", args.str("demos")});
     return argv;
   };
@@ -136,7 +151,8 @@ int reproduce_task(const Task& task, const Argv& argv) {
   if (!o.worker_seeds.empty()) return 0;  // the process that started this worker reports
   const std::string md = results_markdown(task, results, o.budget);
   const std::string path = o.work_dir + "/results_" + args.str(kind) +
-                           (o.finetune == "all" ? "" : "_finetune-" + o.finetune) + ".md";
+                           (o.finetune == "all" ? "" : "_finetune-" + o.finetune) +
+                           (o.finetune_epochs > 0 ? "_finetune-epochs-" + std::to_string(o.finetune_epochs) : "") + ".md";
   write_text_atomically(path, md);
   std::printf("%s\nwritten to %s (per-%s details: result.json and <method>/seed<k>/eval*.json|csv, rollouts*.png in "
               "%s/<%s>/)\n",
@@ -157,13 +173,17 @@ int report_task(const Task& task, const Argv& argv) {
       .option("out-dir", "", "where results.md and results.png go (default <work-dir>/<budget>)")
       .option("starts", task.report_protocol(), "the protocol the chart and the paper's checks use: " + joined(protocols, " or "))
       .option(kind + "s", "", "comma-separated " + kind + "s to report (default: every " + kind + " with a result.json)")
-      .option("finetune", "all", "which runs to report: those of --finetune all (the paper) or inverse");
+      .option("finetune", "all", "which runs to report: those of --finetune all (the paper) or inverse")
+      .option("finetune-epochs", "", "which runs to report: those of this --finetune-epochs (default: the budget's)");
   if (!args.parse(argv)) return 0;
-  const Budget budget = task.budget(args.str("budget"));
+  Budget budget = task.budget(args.str("budget"));
   const std::string dir = args.str("work-dir") + "/" + budget.name;
   const std::string finetune = check_finetune(args.str("finetune"));
-  const std::string out = args.str("out-dir").empty() ? results_dir(dir, finetune) : args.str("out-dir");
-  const auto results = read_results(task, dir, split_list(args.str(kind + "s")), finetune);
+  const int finetune_epochs = finetune_epochs_option(args, budget);
+  if (finetune_epochs > 0) budget.finetune_epochs = finetune_epochs;
+  const std::string out =
+      args.str("out-dir").empty() ? results_dir(dir, finetune, finetune_epochs) : args.str("out-dir");
+  const auto results = read_results(task, dir, split_list(args.str(kind + "s")), finetune, finetune_epochs);
   std::filesystem::create_directories(out);
   render_report_png(task, results, args.str("starts"), out + "/results.png");
   const std::string md = report_markdown(task, results, budget, "results.png", args.str("starts"));

@@ -11,12 +11,13 @@
 namespace fist {
 
 // Reads the result.json of each variant that has one (the task's order) under
-// <budget_dir>/<variant>/ (results_dir for the fine-tuning mode `finetune`). `variants` empty:
+// <budget_dir>/<variant>/ (results_dir for the fine-tuning mode `finetune` and epochs
+// `finetune_epochs`, 0 for the budget's). `variants` empty:
 // every variant found; otherwise only those, and each must have its file. Throws fist::Error
 // naming the file when one is missing or unreadable.
 std::vector<VariantResult> read_results(const Task& task, const std::string& budget_dir,
                                         const std::vector<std::string>& variants = {},
-                                        const std::string& finetune = "all");
+                                        const std::string& finetune = "all", int finetune_epochs = 0);
 
 // The page's markdown; `png_name` is the picture's file name as the page links it, `protocol` the
 // protocol the chart shows.

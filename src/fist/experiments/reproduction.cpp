@@ -263,11 +263,22 @@ std::string seed_list(const std::vector<uint64_t>& seeds) {
   return s;
 }
 
-std::string results_dir(const std::string& variant_dir, const std::string& finetune) {
-  return finetune == "all" ? variant_dir : variant_dir + "/finetune-" + finetune;
+std::string results_dir(const std::string& variant_dir, const std::string& finetune, int finetune_epochs) {
+  return (finetune == "all" ? variant_dir : variant_dir + "/finetune-" + finetune) +
+         (finetune_epochs > 0 ? "/finetune-epochs-" + std::to_string(finetune_epochs) : std::string());
 }
 
-VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) {
+std::string results_options(const std::string& finetune, int finetune_epochs) {
+  return (finetune == "all" ? std::string() : " --finetune " + finetune) +
+         (finetune_epochs > 0 ? " --finetune-epochs " + std::to_string(finetune_epochs) : std::string());
+}
+
+VariantResult reproduce_variant(const Task& task, const ReproductionOptions& options) {
+  ReproductionOptions o = options;
+  if (o.finetune_epochs < 0)
+    throw Error("reproduce " + task.name() + ": fine-tuning epochs must be positive (0: the budget's), got " +
+                std::to_string(o.finetune_epochs));
+  if (o.finetune_epochs > 0) o.budget.finetune_epochs = o.finetune_epochs;
   const auto t_start = std::chrono::steady_clock::now();
   const std::string who = "reproduce " + task.name();
   if (o.methods.empty()) throw Error(who + ": no method to run");
@@ -286,7 +297,8 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& o) 
   // shared data and pretraining; fine-tuning is keyed by the demos as always.
   const std::string user_demos_hash = o.demos_file.empty() ? "" : file_fingerprint(o.demos_file);
   const std::string user_demos_tag = o.demos_file.empty() ? "" : "demos-" + user_demos_hash.substr(0, 8);
-  const std::string out_dir = results_dir(user_demos_tag.empty() ? dir : dir + "/" + user_demos_tag, o.finetune);
+  const std::string out_dir =
+      results_dir(user_demos_tag.empty() ? dir : dir + "/" + user_demos_tag, o.finetune, o.finetune_epochs);
   fs::create_directories(out_dir);
   VariantResult result;
   result.task = task.name();

@@ -20,6 +20,9 @@ struct ReproductionOptions {
   uint64_t seed = 0;
   int threads = 1;
   std::string finetune = "all";    // "all" (the paper) or "inverse" (only the priors)
+  // Fine-tuning epochs in place of the budget's, with results in their own directory
+  // (results_dir); 0: the budget's.
+  int finetune_epochs = 0;
   bool progress = true;
   std::vector<std::string> methods = {"fist"};
   // Seeds seed, seed+1, ...: each fine-tunes, trains the method's own models and evaluates anew;
@@ -47,10 +50,14 @@ struct ReproductionOptions {
 // Seeds as `--worker-seeds` reads them: "0,1,2".
 std::string seed_list(const std::vector<uint64_t>& seeds);
 
-// Where a variant's results go: <variant_dir> when every parameter is fine-tuned (the paper), and
-// <variant_dir>/finetune-<mode> otherwise, so the two settings keep separate results beside the
-// stages they share.
-std::string results_dir(const std::string& variant_dir, const std::string& finetune);
+// Where a variant's results go: <variant_dir> when every parameter is fine-tuned (the paper) for
+// the budget's epochs, <variant_dir>/finetune-<mode> for another mode, then /finetune-epochs-<N>
+// for other epochs (finetune_epochs > 0), so each setting keeps its results beside the stages
+// they share.
+std::string results_dir(const std::string& variant_dir, const std::string& finetune, int finetune_epochs = 0);
+// The `fist reproduce` options that pick those results (" --finetune inverse --finetune-epochs 50";
+// "" for the paper's way).
+std::string results_options(const std::string& finetune, int finetune_epochs = 0);
 
 // Runs the methods of `options` on one variant and writes <results dir>/result.json. Methods of an
 // earlier run in the same directory (same budget, seed and fine-tuning) that this run does not

@@ -212,6 +212,17 @@ TEST(PointMazeTask, LaterRunsAddMethodsAndFinetuneModesKeepApart) {
   EXPECT_EQ(read_result(paper_task(), order, first.directory + "/result.json").methods.size(), 2u);
 
   o.finetune = "all";
+  o.finetune_epochs = static_cast<int>(o.budget.finetune_epochs) + 2;  // other epochs: their own results
+  const auto longer = reproduce_variant(paper_task(), o);
+  EXPECT_EQ(longer.directory, first.directory + "/finetune-epochs-" + std::to_string(o.finetune_epochs));
+  Budget tuned = o.budget;
+  tuned.finetune_epochs = o.finetune_epochs;
+  EXPECT_EQ(longer.budget_settings, budget_settings_json(tuned));
+  EXPECT_EQ(read_results(paper_task(), o.work_dir, {"left"}, "all", o.finetune_epochs).at(0).budget_settings,
+            longer.budget_settings);
+  EXPECT_EQ(read_result(paper_task(), order, first.directory + "/result.json").methods.size(), 2u);
+  o.finetune_epochs = 0;
+
   o.seed = 1;  // other data: the earlier methods' results no longer hold
   const auto reseeded = reproduce_variant(paper_task(), o);
   EXPECT_EQ(reseeded.methods.size(), 1u);
