@@ -174,9 +174,14 @@ Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
             // path that turns, cuts the corner and wedges against it (AntMaze Left, paper budget,
             // 3 seeds: 0.84 success from random starts against 0.72).
             g.target_skills = 1;
-            // Linked within one skill's distance, not three steps': a plan over places alone
-            // stitches the data's paths wherever they pass within a skill (0.86 against 0.84 there).
-            g.link_steps = o.horizon;
+            // Linked within the distance of data states two skills apart, not three steps': a plan
+            // over places alone stitches the data's paths wherever they pass that near (one skill:
+            // 0.86 against 0.84 there). Two, and every data node, not 50,000: most of the data idles
+            // at its goals, so half of it left few nodes on the walks past the wall corners, whose
+            // neighbours' paths disagreed and held the ant there (Bottom, 50 random starts x 5 runs
+            // on two start seeds other than the protocol's: 0.84 and 0.82 against 0.78 and 0.78).
+            g.link_steps = 2 * o.horizon;
+            g.max_nodes = c.data().size() / o.horizon + static_cast<int64_t>(episodes.size());
             auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
                                                        LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
             // The plan everywhere, near the demos too (the graph holds every demo state, so near
