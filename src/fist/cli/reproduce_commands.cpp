@@ -1,5 +1,6 @@
 // `fist reproduce <task>` and `fist report <task>`, one of each for every registered task: the
 // paper's experiment end to end with a results table, and the results page from its result files.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -98,7 +99,6 @@ int reproduce_task(const Task& task, const Argv& argv) {
   o.threads = static_cast<int>(args.integer("threads"));
   o.finetune = check_finetune(args.str("finetune"));
   o.finetune_epochs = finetune_epochs_option(args, o.budget);
-  if (o.finetune_epochs > 0) o.budget.finetune_epochs = o.finetune_epochs;
   o.progress = !args.is_set("quiet");
   o.methods = parse_method_list(task_method_list(task), args.str("methods"));
   o.seeds = static_cast<int>(args.integer("seeds"));
@@ -149,10 +149,11 @@ int reproduce_task(const Task& task, const Argv& argv) {
     results.push_back(reproduce_variant(task, o));
   }
   if (!o.worker_seeds.empty()) return 0;  // the process that started this worker reports
-  const std::string md = results_markdown(task, results, o.budget);
-  const std::string path = o.work_dir + "/results_" + args.str(kind) +
-                           (o.finetune == "all" ? "" : "_finetune-" + o.finetune) +
-                           (o.finetune_epochs > 0 ? "_finetune-epochs-" + std::to_string(o.finetune_epochs) : "") + ".md";
+  const std::string md = results_markdown(task, results, with_finetune_epochs(o.budget, o.finetune_epochs));
+  // results_<variant>_finetune-inverse_finetune-epochs-50.md: the results directory's own suffix.
+  std::string setting = results_dir("", o.finetune, o.finetune_epochs);
+  std::replace(setting.begin(), setting.end(), '/', '_');
+  const std::string path = o.work_dir + "/results_" + args.str(kind) + setting + ".md";
   write_text_atomically(path, md);
   std::printf("%s\nwritten to %s (per-%s details: result.json and <method>/seed<k>/eval*.json|csv, rollouts*.png in "
               "%s/<%s>/)\n",
@@ -176,11 +177,11 @@ int report_task(const Task& task, const Argv& argv) {
       .option("finetune", "all", "which runs to report: those of --finetune all (the paper) or inverse")
       .option("finetune-epochs", "", "which runs to report: those of this --finetune-epochs (default: the budget's)");
   if (!args.parse(argv)) return 0;
-  Budget budget = task.budget(args.str("budget"));
+  const Budget budget_named = task.budget(args.str("budget"));
+  const int finetune_epochs = finetune_epochs_option(args, budget_named);
+  const Budget budget = with_finetune_epochs(budget_named, finetune_epochs);
   const std::string dir = args.str("work-dir") + "/" + budget.name;
   const std::string finetune = check_finetune(args.str("finetune"));
-  const int finetune_epochs = finetune_epochs_option(args, budget);
-  if (finetune_epochs > 0) budget.finetune_epochs = finetune_epochs;
   const std::string out =
       args.str("out-dir").empty() ? results_dir(dir, finetune, finetune_epochs) : args.str("out-dir");
   const auto results = read_results(task, dir, split_list(args.str(kind + "s")), finetune, finetune_epochs);

@@ -268,6 +268,11 @@ std::string results_dir(const std::string& variant_dir, const std::string& finet
          (finetune_epochs > 0 ? "/finetune-epochs-" + std::to_string(finetune_epochs) : std::string());
 }
 
+Budget with_finetune_epochs(Budget budget, int finetune_epochs) {
+  if (finetune_epochs > 0) budget.finetune_epochs = finetune_epochs;
+  return budget;
+}
+
 std::string results_options(const std::string& finetune, int finetune_epochs) {
   return (finetune == "all" ? std::string() : " --finetune " + finetune) +
          (finetune_epochs > 0 ? " --finetune-epochs " + std::to_string(finetune_epochs) : std::string());
@@ -278,7 +283,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
   if (o.finetune_epochs < 0)
     throw Error("reproduce " + task.name() + ": fine-tuning epochs must be positive (0: the budget's), got " +
                 std::to_string(o.finetune_epochs));
-  if (o.finetune_epochs > 0) o.budget.finetune_epochs = o.finetune_epochs;
+  o.budget = with_finetune_epochs(o.budget, o.finetune_epochs);
   const auto t_start = std::chrono::steady_clock::now();
   const std::string who = "reproduce " + task.name();
   if (o.methods.empty()) throw Error(who + ": no method to run");

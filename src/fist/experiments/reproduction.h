@@ -55,6 +55,8 @@ std::string seed_list(const std::vector<uint64_t>& seeds);
 // for other epochs (finetune_epochs > 0), so each setting keeps its results beside the stages
 // they share.
 std::string results_dir(const std::string& variant_dir, const std::string& finetune, int finetune_epochs = 0);
+// `budget` with its fine-tuning epochs replaced by `finetune_epochs` when that is set (> 0).
+Budget with_finetune_epochs(Budget budget, int finetune_epochs);
 // The `fist reproduce` options that pick those results (" --finetune inverse --finetune-epochs 50";
 // "" for the paper's way).
 std::string results_options(const std::string& finetune, int finetune_epochs = 0);
