@@ -244,26 +244,32 @@ Method fist_no_pretrain_method() {
           }};
 }
 
+OneDemoSkills finetune_skills_on_one_demo(MethodContext& c) {
+  const auto episodes = split_episodes(c.demos());
+  OneDemoSkills out{select_episodes(c.demos(), {episodes.front()}), {}};
+  SkillTrainingConfig tune = c.skill_finetune_config();
+  // On one demo, RAdam's first steps (plain momentum steps before its variance estimate is
+  // trusted) blew the inverse model's NLL up (paper budget, Left, seed 2: Inf at step 6);
+  // Adam's normalised steps train it, as for FIST-no-pretrain.
+  tune.optimizer = "adam";
+  const std::string pre = c.pretrained_skills().model_path;
+  out.model_path = c.stage("skill fine-tuning on one demo", [&] {
+                      return train_skills(out.demo, tune, c.stage_dir("skills_one_shot", to_json(tune), pre), pre);
+                    }).model_path;
+  return out;
+}
+
 Method fist_one_shot_method() {
   return {"fist-one-shot", "FIST from one demo: fine-tuned on and looking up only the first demo",
           [](MethodContext& c, int64_t max_batch) {
-            const auto episodes = split_episodes(c.demos());
-            const Dataset one = select_episodes(c.demos(), {episodes.front()});
-            SkillTrainingConfig tune = c.skill_finetune_config();
-            // On one demo, RAdam's first steps (plain momentum steps before its variance estimate is
-            // trusted) blew the inverse model's NLL up (paper budget, Left, seed 2: Inf at step 6);
-            // Adam's normalised steps train it, as for FIST-no-pretrain.
-            tune.optimizer = "adam";
-            const std::string pre = c.pretrained_skills().model_path;
-            const TrainingResult s = c.stage("skill fine-tuning on one demo", [&] {
-              return train_skills(one, tune, c.stage_dir("skills_one_shot", to_json(tune), pre), pre);
-            });
+            const OneDemoSkills s = finetune_skills_on_one_demo(c);
             const DistanceTrainingConfig dtune = c.distance_finetune_config();
             const std::string dpre = c.pretrained_distance().model_path;
             const TrainingResult d = c.stage("distance fine-tuning on one demo", [&] {
-              return train_distance(c.data(), &one, dtune, c.stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
+              return train_distance(c.data(), &s.demo, dtune, c.stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
             });
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, one, batch_options(c, max_batch)));
+            return std::unique_ptr<BatchPolicy>(
+                make_skill_policy(s.model_path, d.model_path, s.demo, batch_options(c, max_batch)));
           },
           {skill_pretraining_stage(), distance_pretraining_stage()}};
 }

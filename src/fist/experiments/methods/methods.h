@@ -24,10 +24,19 @@ Method fist_reselect_method(int every);  // fist.cpp: z re-selected every k step
 Method fist_one_shot_method();     // fist.cpp: a single demo
 Method spirl_method();             // spirl.cpp: SPiRL's prior p(z | s_t)
 Method spirl_prior_finetune_method();  // spirl.cpp: only the prior fine-tuned
+Method spirl_one_shot_method();    // spirl.cpp: SPiRL from a single demo
 Method spirl_closest_method();     // spirl.cpp: p(z | nearest demo state)
 Method spirl_h_steps_method();     // spirl.cpp: p(z | demo state H after it)
 Method bc_method();                // bc.cpp: BC+FT
 Method goal_bc_method();           // bc.cpp: Goal-BC with FIST's look-up
+
+// fist.cpp: the first demo alone and the pretrained skills fine-tuned on it, a stage that FIST's
+// and SPiRL's one-shot methods share.
+struct OneDemoSkills {
+  Dataset demo;
+  std::string model_path;
+};
+OneDemoSkills finetune_skills_on_one_demo(MethodContext& c);
 
 // A skill-space policy from a skill model.pt and (for the learned look-up) a distance model.pt,
 // pooling `demos`.

@@ -27,6 +27,7 @@ const std::vector<Method>& generic_methods() {
       fist_reselect_method(5),
       fist_reselect_method(10),
       fist_one_shot_method(),
+      spirl_one_shot_method(),
   };
   return methods;
 }

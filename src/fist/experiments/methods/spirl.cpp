@@ -43,6 +43,21 @@ Method spirl_prior_finetune_method() {
           },
           {skill_pretraining_stage()}};
 }
+// The paper explains FIST's lead over SPiRL by the state prior's many modes, which need more demos
+// to narrow to the task's order than FIST's future-conditioned prior: from one demo, the same
+// fine-tuned skills as FIST's one-shot run test that.
+Method spirl_one_shot_method() {
+  return {"spirl-one-shot", "SPiRL from one demo: the skills fine-tuned on the first demo alone (as fist-one-shot's)",
+          [](MethodContext& c, int64_t max_batch) {
+            const OneDemoSkills s = finetune_skills_on_one_demo(c);
+            FistPolicyOptions o;
+            o.max_batch = max_batch;
+            o.source = SkillSource::StatePrior;
+            o.distance = LookupDistance::Euclidean;  // no look-up at all
+            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, "", s.demo, o));
+          },
+          {skill_pretraining_stage()}};
+}
 Method spirl_closest_method() {
   return spirl_variant("spirl-closest", "SPiRL (closest): z ~ p(z | the nearest demo state)",
                        SkillSource::StatePriorClosest);

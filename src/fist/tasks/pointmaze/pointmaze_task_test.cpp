@@ -157,6 +157,23 @@ TEST(PointMazeTask, BaselineAloneTrainsNoSkillModel) {
   std::filesystem::remove_all(o.work_dir);
 }
 
+// FIST's and SPiRL's one-demo runs fine-tune the same skills on the same first demo: the second
+// method finds that stage cached, and neither trains the distance on all ten demos.
+TEST(PointMazeTask, OneShotMethodsShareTheirFineTuningOnTheFirstDemo) {
+  ReproductionOptions o = smoke_options(paper_task(), "left", "repro_one_shot");
+  o.methods = {"fist-one-shot", "spirl-one-shot"};
+  const auto r = reproduce_variant(paper_task(), o);
+  std::vector<bool> one_demo_cached;
+  for (const auto& s : r.stages) {
+    if (s.stage == "skill fine-tuning on one demo") one_demo_cached.push_back(s.cached);
+    EXPECT_NE(s.stage, "skill fine-tuning") << "the ten demos' fine-tuning ran";
+  }
+  EXPECT_EQ(one_demo_cached, (std::vector<bool>{false, true}));
+  ASSERT_NE(r.find("spirl-one-shot"), nullptr);
+  EXPECT_EQ(r.find("spirl-one-shot")->per_seed.front().at(0).episodes, 4);
+  std::filesystem::remove_all(o.work_dir);
+}
+
 // The baselines' models are keyed on the data they train on: new data trains them anew instead of
 // failing on the earlier data's run in the same folder, and the earlier data's results are set
 // aside, not merged with the new ones.
