@@ -43,6 +43,7 @@ Method spirl_prior_finetune_method() {
           },
           {skill_pretraining_stage()}};
 }
+
 // The paper explains FIST's lead over SPiRL by the state prior's many modes, which need more demos
 // to narrow to the task's order than FIST's future-conditioned prior: from one demo, the same
 // fine-tuned skills as FIST's one-shot run test that.
@@ -58,6 +59,7 @@ Method spirl_one_shot_method() {
           },
           {skill_pretraining_stage()}};
 }
+
 Method spirl_closest_method() {
   return spirl_variant("spirl-closest", "SPiRL (closest): z ~ p(z | the nearest demo state)",
                        SkillSource::StatePriorClosest);

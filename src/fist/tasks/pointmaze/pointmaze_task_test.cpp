@@ -158,7 +158,7 @@ TEST(PointMazeTask, BaselineAloneTrainsNoSkillModel) {
 }
 
 // FIST's and SPiRL's one-demo runs fine-tune the same skills on the same first demo: the second
-// method finds that stage cached, and neither trains the distance on all ten demos.
+// method finds that stage cached, and neither fine-tunes the skills on all ten demos.
 TEST(PointMazeTask, OneShotMethodsShareTheirFineTuningOnTheFirstDemo) {
   ReproductionOptions o = smoke_options(paper_task(), "left", "repro_one_shot");
   o.methods = {"fist-one-shot", "spirl-one-shot"};
