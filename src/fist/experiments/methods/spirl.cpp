@@ -6,16 +6,22 @@
 namespace fist {
 namespace {
 
+// SPiRL's policy: z from its prior p(z | s) given the state itself (no look-up) or a demo state.
+FistPolicyOptions spirl_options(SkillSource source, int64_t max_batch) {
+  FistPolicyOptions o;
+  o.max_batch = max_batch;
+  o.source = source;
+  if (source == SkillSource::StatePrior) o.distance = LookupDistance::Euclidean;  // no look-up at all
+  return o;
+}
+
 Method spirl_variant(std::string name, std::string description, SkillSource source) {
   std::vector<SharedStage> shared = {skill_pretraining_stage()};
   if (source != SkillSource::StatePrior) shared.push_back(distance_pretraining_stage());
   return {std::move(name), std::move(description), [source](MethodContext& c, int64_t max_batch) {
-            FistPolicyOptions o;
-            o.max_batch = max_batch;
-            o.source = source;
             const std::string distance = source == SkillSource::StatePrior ? "" : c.finetuned_distance().model_path;
-            if (source == SkillSource::StatePrior) o.distance = LookupDistance::Euclidean;  // no look-up at all
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), o));
+            return std::unique_ptr<BatchPolicy>(
+                make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), spirl_options(source, max_batch)));
           },
           shared};
 }
@@ -35,11 +41,8 @@ Method spirl_prior_finetune_method() {
             const TrainingResult f = c.stage("skill fine-tuning (priors only)", [&] {
               return train_skills(c.demos(), tune, c.stage_dir("skills_finetuned", to_json(tune), pre), pre);
             });
-            FistPolicyOptions o;
-            o.max_batch = max_batch;
-            o.source = SkillSource::StatePrior;
-            o.distance = LookupDistance::Euclidean;  // no look-up at all
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(f.model_path, "", c.demos(), o));
+            return std::unique_ptr<BatchPolicy>(
+                make_skill_policy(f.model_path, "", c.demos(), spirl_options(SkillSource::StatePrior, max_batch)));
           },
           {skill_pretraining_stage()}};
 }
@@ -51,11 +54,8 @@ Method spirl_one_shot_method() {
   return {"spirl-one-shot", "SPiRL from one demo: the skills fine-tuned on the first demo alone (as fist-one-shot's)",
           [](MethodContext& c, int64_t max_batch) {
             const OneDemoSkills s = finetune_skills_on_one_demo(c);
-            FistPolicyOptions o;
-            o.max_batch = max_batch;
-            o.source = SkillSource::StatePrior;
-            o.distance = LookupDistance::Euclidean;  // no look-up at all
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, "", s.demo, o));
+            return std::unique_ptr<BatchPolicy>(
+                make_skill_policy(s.model_path, "", s.demo, spirl_options(SkillSource::StatePrior, max_batch)));
           },
           {skill_pretraining_stage()}};
 }
