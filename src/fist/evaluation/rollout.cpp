@@ -166,7 +166,7 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
         out.metrics.assign(M, 0.0);
         scorers[sb]->finish(t, config.max_steps, out.metrics.data());
         ++finished;
-        if (progress) progress->update(finished);
+        if (progress) progress->tick(finished);
         start_episode(b);
       }
     }
