@@ -62,6 +62,7 @@ void declare_skill_options(Args& args) {
       .option("lr", "", "learning rate (default 0.001)")
       .option("lr-schedule", "", "constant (default) or cosine (falls to 0 over the run's steps)")
       .option("grad-clip", "", "clip the gradients' global norm to this before each step (default 0: never)")
+      .flag("freeze-norm", "BatchNorm layers keep their running statistics (normalise with them, never update them); their scale and shift still train")
       .option("validation", "", "fraction of the data held out for validation (default 0: none)")
       .option("validate-every", "", "steps between validation passes (default 500)")
       .option("checkpoint-every", "", "steps between checkpoints (default 500)")
@@ -87,6 +88,7 @@ void apply_skill_flags(const Args& args, SkillTrainingConfig& c) {
   if (args.given("lr")) c.learning_rate = args.number("lr");
   if (args.given("lr-schedule")) c.lr_schedule = args.str("lr-schedule");
   if (args.given("grad-clip")) c.grad_clip_norm = args.number("grad-clip");
+  if (args.is_set("freeze-norm")) c.freeze_norm_statistics = true;
   if (args.given("validation")) c.validation_fraction = args.number("validation");
   if (args.given("validate-every")) c.validate_every = positive(args, "validate-every");
   if (args.given("checkpoint-every")) c.checkpoint_every = positive(args, "checkpoint-every");

@@ -33,7 +33,7 @@ torch::Tensor BlockMlpImpl::forward(const torch::Tensor& x) {
   torch::leaky_relu_(h, slope);
   for (size_t b = 0; b < block_linears_.size(); ++b) {
     h = block_linears_[b]->forward(h);
-    h = group_ && is_training() ? global_batch_norm(h, *block_norms_[b], *group_) : block_norms_[b]->forward(h);
+    h = group_ && block_norms_[b]->is_training() ? global_batch_norm(h, *block_norms_[b], *group_) : block_norms_[b]->forward(h);
     torch::leaky_relu_(h, slope);
   }
   return output_->forward(h);

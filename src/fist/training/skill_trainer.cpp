@@ -51,16 +51,26 @@ std::vector<SkillBatch> validation_batches(const WindowSampler& sampler, int64_t
   return batches;
 }
 
-void set_modes(SkillModel& model, bool frozen_body) {
+// What trains in training mode: the body (encoder and decoder) unless it is frozen, and
+// BatchNorm's running statistics unless they are frozen.
+struct TrainModes {
+  bool frozen_body = false;
+  bool frozen_norm_statistics = false;
+};
+
+void set_modes(SkillModel& model, TrainModes modes) {
   model->train();
-  if (frozen_body) {
+  if (modes.frozen_body) {
     model->encoder->eval();
     model->decoder->eval();
   }
+  if (modes.frozen_norm_statistics)
+    for (const auto& m : model->modules(/*include_self=*/false))
+      if (auto* norm = m->as<torch::nn::BatchNorm1dImpl>()) norm->eval();
 }
 
 // Mean loss terms over the validation windows, prefixed "val_": eval mode, no gradients, fixed noise.
-std::map<std::string, double> validate(SkillModel& model, const std::vector<SkillBatch>& batches, bool frozen_body) {
+std::map<std::string, double> validate(SkillModel& model, const std::vector<SkillBatch>& batches, TrainModes modes) {
   TorchRngGuard keep_training_stream;
   torch::manual_seed(kValidationNoiseSeed);
   torch::NoGradGuard no_grad;
@@ -71,7 +81,7 @@ std::map<std::string, double> validate(SkillModel& model, const std::vector<Skil
     for (const auto& [name, value] : model->loss(b).values()) sums[name] += value * static_cast<double>(b.size());
     windows += b.size();
   }
-  set_modes(model, frozen_body);
+  set_modes(model, modes);
   std::map<std::string, double> out;
   for (const auto& [name, sum] : sums) out["val_" + name] = sum / static_cast<double>(windows);
   out["val_windows"] = static_cast<double>(windows);
@@ -210,7 +220,8 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
     optimizer = std::make_unique<RAdam>(trainable, RAdamOptions(config.learning_rate));
   else
     optimizer = std::make_unique<torch::optim::Adam>(trainable, torch::optim::AdamOptions(config.learning_rate));
-  set_modes(model, frozen_body);
+  const TrainModes modes{frozen_body, config.freeze_norm_statistics};
+  set_modes(model, modes);
 
   Rng rng(derive_seed(config.seed, 1));
   const auto validation = validation_sampler ? validation_batches(*validation_sampler, config.batch_size)
@@ -224,7 +235,7 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   if (validation_sampler) {
     spec.validate_every = config.validate_every;
     spec.validate = [&] {
-      const auto values = validate(model, validation, frozen_body);
+      const auto values = validate(model, validation, modes);
       return LoopValues(values.begin(), values.end());
     };
   }

@@ -328,6 +328,37 @@ TEST(SkillTrainer, FinetuningTheInverseLeavesEncoderAndDecoderUnchanged) {
   EXPECT_FALSE(tuned->is_training());
 }
 
+TEST(SkillTrainer, FinetuningWithFrozenNormStatisticsKeepsThemAndTrainsTheWeights) {
+  auto config = small_config();
+  config.steps = 10;
+  const std::string pre = fresh_dir("pretrain_norm"), frozen = fresh_dir("ft_frozen_norm"), free = fresh_dir("ft_free_norm");
+  const auto pretrained = train_skills(maze_data(), config, pre);
+  auto ft = config;
+  ft.model = SkillModelConfig{};
+  ft.batch_size = 32;
+  ft.epochs = 1;
+  ft.freeze_norm_statistics = true;
+  const auto with_frozen = train_skills(maze_demos(), ft, frozen, pretrained.model_path);
+  ft.freeze_norm_statistics = false;
+  const auto with_free = train_skills(maze_demos(), ft, free, pretrained.model_path);
+
+  const auto before = load_skill_model(pretrained.model_path);
+  const auto after_frozen = load_skill_model(with_frozen.model_path);
+  const auto after_free = load_skill_model(with_free.model_path);
+  const auto buffers = before->named_buffers(), frozen_buffers = after_frozen->named_buffers(),
+             free_buffers = after_free->named_buffers();
+  ASSERT_GT(buffers.size(), 0u);
+  bool free_moved = false;
+  for (const auto& item : buffers) {
+    EXPECT_TRUE(torch::equal(item.value(), frozen_buffers[item.key()])) << item.key();
+    free_moved |= !torch::equal(item.value(), free_buffers[item.key()]);
+  }
+  EXPECT_TRUE(free_moved);  // the default fine-tuning updates them: the comparison above can fail
+  EXPECT_FALSE(torch::equal(before->decoder->parameters()[0], after_frozen->decoder->parameters()[0]));
+  EXPECT_TRUE(skill_training_config_from_json(read_text_file(frozen + "/config.json"), "config.json").freeze_norm_statistics);
+  EXPECT_EQ(read_text_file(free + "/config.json").find("freeze_norm_statistics"), std::string::npos);
+}
+
 TEST(SkillTrainer, ReconstructionLossFallsOnASmallDataset) {
   auto config = small_config();
   config.steps = 1000;

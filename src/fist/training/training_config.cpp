@@ -300,6 +300,7 @@ std::string to_json(const SkillTrainingConfig& c) {
   j["finetune"] = c.finetune;
   // Written only when set, so that the settings (and cache keys) of runs without it stay as they were.
   if (c.grad_clip_norm > 0) j["grad_clip_norm"] = c.grad_clip_norm;
+  if (c.freeze_norm_statistics) j["freeze_norm_statistics"] = true;  // only when set, as above
   j["progress"] = c.progress;
   return j.dump(2) + "\n";
 }
@@ -361,6 +362,7 @@ SkillTrainingConfig skill_training_config_from_json(const std::string& text, con
   r.integer("threads", c.threads);
   r.string("finetune", c.finetune);
   r.number("grad_clip_norm", c.grad_clip_norm);
+  r.boolean("freeze_norm_statistics", c.freeze_norm_statistics);
   r.boolean("progress", c.progress);
   r.ignore("inputs");
   r.finish();

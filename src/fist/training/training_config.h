@@ -38,6 +38,10 @@ struct SkillTrainingConfig {
   // form). Keeps the first RAdam steps (plain momentum steps before its rectification starts)
   // from blowing up the prior NLLs on data with large coordinates (AntMaze).
   double grad_clip_norm = 0;
+  // true: every BatchNorm layer normalises with its running statistics and leaves them as they
+  // are (its scale and shift still train). For fine-tuning: the pretrained statistics stay those
+  // of the data the skills were learned on, instead of drifting to a 10-demo batch's.
+  bool freeze_norm_statistics = false;
   bool progress = true;
 
   // The authors' PointMaze settings (maze model, batch 1024, uniform windows) and Kitchen settings
