@@ -292,16 +292,22 @@ TEST(SkillTrainer, NonFiniteLossStopsWithTheStepAndKeepsTheLastCheckpoint) {
 
 // ---- fine-tuning ----
 
+// Fine-tuning settings over `pretraining`'s: batch 32 for `epochs` passes; the model config is
+// left empty, as train_skills replaces it by the pretrained model's.
+SkillTrainingConfig finetune_config(SkillTrainingConfig pretraining, double epochs) {
+  pretraining.model = SkillModelConfig{};
+  pretraining.batch_size = 32;
+  pretraining.epochs = epochs;
+  return pretraining;
+}
+
 TEST(SkillTrainer, FinetuningTheInverseLeavesEncoderAndDecoderUnchanged) {
   auto config = small_config();
   config.steps = 10;
   const std::string pre = fresh_dir("pretrain"), inv = fresh_dir("ft_inverse"), all = fresh_dir("ft_all");
   const auto pretrained = train_skills(maze_data(), config, pre);
 
-  auto ft = config;
-  ft.model = SkillModelConfig{};  // replaced by the pretrained model's config
-  ft.batch_size = 32;
-  ft.epochs = 0.5;
+  auto ft = finetune_config(config, 0.5);
   ft.finetune = "inverse";
   const auto inverse_only = train_skills(maze_demos(), ft, inv, pretrained.model_path);
   EXPECT_GE(inverse_only.steps, 1);
@@ -333,10 +339,7 @@ TEST(SkillTrainer, FinetuningWithFrozenNormStatisticsKeepsThemAndTrainsTheWeight
   config.steps = 10;
   const std::string pre = fresh_dir("pretrain_norm"), frozen = fresh_dir("ft_frozen_norm"), free = fresh_dir("ft_free_norm");
   const auto pretrained = train_skills(maze_data(), config, pre);
-  auto ft = config;
-  ft.model = SkillModelConfig{};
-  ft.batch_size = 32;
-  ft.epochs = 1;
+  auto ft = finetune_config(config, 1);
   ft.freeze_norm_statistics = true;
   const auto with_frozen = train_skills(maze_demos(), ft, frozen, pretrained.model_path);
   ft.freeze_norm_statistics = false;
