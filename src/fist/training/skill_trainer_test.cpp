@@ -294,6 +294,13 @@ TEST(SkillTrainer, NonFiniteLossStopsWithTheStepAndKeepsTheLastCheckpoint) {
 
 // Fine-tuning settings over `pretraining`'s: batch 32 for `epochs` passes; the model config is
 // left empty, as train_skills replaces it by the pretrained model's.
+// The small model pretrained for 10 steps on the maze data, the fine-tuning tests' start.
+TrainingResult pretrain_small(const std::string& dir) {
+  auto config = small_config();
+  config.steps = 10;
+  return train_skills(maze_data(), config, dir);
+}
+
 SkillTrainingConfig finetune_config(SkillTrainingConfig pretraining, double epochs) {
   pretraining.model = SkillModelConfig{};
   pretraining.batch_size = 32;
@@ -302,12 +309,10 @@ SkillTrainingConfig finetune_config(SkillTrainingConfig pretraining, double epoc
 }
 
 TEST(SkillTrainer, FinetuningTheInverseLeavesEncoderAndDecoderUnchanged) {
-  auto config = small_config();
-  config.steps = 10;
-  const std::string pre = fresh_dir("pretrain"), inv = fresh_dir("ft_inverse"), all = fresh_dir("ft_all");
-  const auto pretrained = train_skills(maze_data(), config, pre);
+  const std::string inv = fresh_dir("ft_inverse"), all = fresh_dir("ft_all");
+  const auto pretrained = pretrain_small(fresh_dir("pretrain"));
 
-  auto ft = finetune_config(config, 0.5);
+  auto ft = finetune_config(small_config(), 0.5);
   ft.finetune = "inverse";
   const auto inverse_only = train_skills(maze_demos(), ft, inv, pretrained.model_path);
   EXPECT_GE(inverse_only.steps, 1);
@@ -335,11 +340,9 @@ TEST(SkillTrainer, FinetuningTheInverseLeavesEncoderAndDecoderUnchanged) {
 }
 
 TEST(SkillTrainer, FinetuningWithFrozenNormStatisticsKeepsThemAndTrainsTheWeights) {
-  auto config = small_config();
-  config.steps = 10;
-  const std::string pre = fresh_dir("pretrain_norm"), frozen = fresh_dir("ft_frozen_norm"), free = fresh_dir("ft_free_norm");
-  const auto pretrained = train_skills(maze_data(), config, pre);
-  auto ft = finetune_config(config, 1);
+  const std::string frozen = fresh_dir("ft_frozen_norm"), free = fresh_dir("ft_free_norm");
+  const auto pretrained = pretrain_small(fresh_dir("pretrain_norm"));
+  auto ft = finetune_config(small_config(), 1);
   ft.freeze_norm_statistics = true;
   const auto with_frozen = train_skills(maze_demos(), ft, frozen, pretrained.model_path);
   ft.freeze_norm_statistics = false;
