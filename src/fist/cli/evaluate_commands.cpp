@@ -1,6 +1,7 @@
 // `fist evaluate <task>`: the task's evaluation protocol for a trained FIST agent (or the task's
 // reference policy, e.g. PointMaze's waypoint oracle), with any look-up, sampling and re-selection
 // setting, in the variant's scene or one the task's scene options change.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -58,10 +59,22 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("lookup-dims", "0", "with --lookup euclidean: over the first K coordinates only (e.g. 2: a maze's x, y); 0: all")
       .option(kind, task.variants().front(), "the " + kind + " whose scene the evaluation runs in");
   for (const auto& o : task.scene_options()) args.option(o.name, "", o.help);
-  args.option("starts", std::to_string(paper.eval_starts),
-              "a number of start states drawn from --seed (protocol " + task.protocols().front().name +
-                  "), or a protocol: " + protocols)
-      .option("runs", std::to_string(paper.eval_runs), "runs of every start")
+  // A number of starts is drawn by the first protocol that draws them; the default is the task's
+  // main protocol.
+  const std::vector<EvaluationProtocol> all_protocols = task.protocols();
+  const auto drawing = std::find_if(all_protocols.begin(), all_protocols.end(),
+                                    [](const EvaluationProtocol& p) { return p.drawn; });
+  const EvaluationProtocol& main_protocol = all_protocols.front();
+  std::string protocol_runs_text;
+  for (const auto& p : all_protocols)
+    protocol_runs_text += (protocol_runs_text.empty() ? "" : ", ") + p.name + " " + std::to_string(protocol_runs(p, paper));
+  args.option("starts", main_protocol.drawn ? std::to_string(paper.eval_starts) : main_protocol.name,
+              (drawing == all_protocols.end() ? std::string()
+                                              : "a number of start states drawn from --seed (protocol " + drawing->name +
+                                                    "), or ") +
+                  "a protocol: " + protocols + (drawing == all_protocols.end() ? std::string() : " (a drawn one draws " +
+                  std::to_string(paper.eval_starts) + ")"))
+      .option("runs", std::to_string(paper.eval_runs), "runs of every start (unless given, the protocol's: " + protocol_runs_text + ")")
       .option("max-steps", std::to_string(paper.max_steps), "episode cap")
       .option("env-threads", "", "threads that step the episodes' environments (default: the task's choice)")
       .option("seed", "0", "seed of the start states and of the policy's sampling")
@@ -108,15 +121,20 @@ int evaluate_task(const Task& task, const Argv& argv) {
   const EvaluationScene scene = task.scene(args.str(kind), scene_options);
   const Dataset demos = read_dataset(args.str("demos"));
   std::string protocol = args.str("starts");
-  int count = 0;
+  int count = paper.eval_starts;
   if (!protocol.empty() && protocol.find_first_not_of("0123456789") == std::string::npos) {
     count = static_cast<int>(args.integer("starts"));
     if (count < 1) throw Error("--starts: at least 1 start state, got " + protocol);
-    protocol = task.protocols().front().name;
+    if (drawing == all_protocols.end())
+      throw Error("--starts " + protocol + ": " + task.title() + " draws no starts; give a protocol: " + protocols);
+    protocol = drawing->name;
   }
+  const auto chosen = std::find_if(all_protocols.begin(), all_protocols.end(),
+                                   [&](const EvaluationProtocol& p) { return p.name == protocol; });
   const auto starts = scene.starts(protocol, demos, count, args.seed("seed"));
   RolloutConfig rc;
-  rc.runs = static_cast<int>(args.integer("runs"));
+  rc.runs = args.given("runs") || chosen == all_protocols.end() ? static_cast<int>(args.integer("runs"))
+                                                                  : protocol_runs(*chosen, paper);
   rc.max_steps = static_cast<int>(args.integer("max-steps"));
   rc.seed = args.seed("seed");
   rc.env_threads = args.str("env-threads").empty() ? scene.env_threads : static_cast<int>(args.integer("env-threads"));

@@ -61,6 +61,23 @@ const PaperNumber* paper_number(const std::vector<PaperNumber>& numbers, const s
   return nullptr;
 }
 
+namespace {
+
+// "every start runs 10 times", or per protocol where their runs differ.
+std::string runs_text(const std::vector<EvaluationProtocol>& protocols, const Budget& budget) {
+  const auto times = [](int n) { return n == 1 ? std::string("once") : std::to_string(n) + " times"; };
+  bool same = true;
+  for (const auto& p : protocols) same = same && protocol_runs(p, budget) == protocol_runs(protocols.front(), budget);
+  if (same) return "every start runs " + times(protocol_runs(protocols.front(), budget));
+  std::string text;
+  for (size_t p = 0; p < protocols.size(); ++p)
+    text += std::string(p == 0 ? "every start of " : ", of ") + protocols[p].label + " runs " +
+            times(protocol_runs(protocols[p], budget));
+  return text;
+}
+
+}  // namespace
+
 std::string results_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget) {
   const auto metrics = task.metrics();
   const auto protocols = task.protocols();
@@ -104,8 +121,7 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
         " distance steps, fine-tuning " + std::to_string(static_cast<int>(budget.finetune_epochs)) +
         " epochs over the demos' windows (batch 128" +
         (budget.finetune_lr_schedule == "cosine" ? std::string(", the rate annealed to 0 along a cosine") : std::string()) +
-        "); every start runs " + std::to_string(budget.eval_runs) +
-        " times, capped at " + std::to_string(budget.max_steps) + " steps. ";
+        "); " + runs_text(protocols, budget) + ", capped at " + std::to_string(budget.max_steps) + " steps. ";
   bool drawn = false;
   for (const auto& p : protocols) {
     md += p.description + " ";

@@ -377,11 +377,12 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
     return it->second;
   };
   int64_t max_batch = 0;
-  for (const auto& s : starts_for(o.seed))
-    max_batch = std::max<int64_t>(max_batch, static_cast<int64_t>(s.size()) * o.budget.eval_runs);
+  for (size_t p = 0; p < protocols.size(); ++p)
+    max_batch = std::max<int64_t>(
+        max_batch, static_cast<int64_t>(starts_for(o.seed)[p].size()) * protocol_runs(protocols[p], o.budget));
   auto evaluate = [&](BatchPolicy& policy, size_t p, uint64_t seed, Progress* progress) {
     RolloutConfig rc;
-    rc.runs = o.budget.eval_runs;
+    rc.runs = protocol_runs(protocols[p], o.budget);
     rc.max_steps = o.budget.max_steps;
     rc.seed = seed;
     rc.env_threads = scene.env_threads;
@@ -468,7 +469,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
         pooled.starts.insert(pooled.starts.end(), r.starts.begin(), r.starts.end());
         pooled.config = r.config;
       }
-      pooled.summary = summarize(pooled.episodes, o.budget.eval_runs, metrics);
+      pooled.summary = summarize(pooled.episodes, protocol_runs(protocols[p], o.budget), metrics);
       pooled.summary.starts = static_cast<int>(pooled.starts.size());
       if (success < metrics.size()) pooled.summary.solved_starts = solved_starts(pooled, metrics.size(), success);
       result.reference.push_back(pooled.summary);
@@ -513,7 +514,8 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
         for (size_t p = 0; p < protocols.size(); ++p) {
           const std::string suffix = suffix_of(p);
           Progress progress("evaluate " + name + " (" + protocols[p].label + ")",
-                            static_cast<int64_t>(starts_for(seed)[p].size()) * o.budget.eval_runs, "episodes",
+                            static_cast<int64_t>(starts_for(seed)[p].size()) * protocol_runs(protocols[p], o.budget),
+                            "episodes",
                             o.progress);
           const Rollouts r = evaluate(*policy, p, seed, &progress);
           progress.finish();

@@ -51,7 +51,13 @@ struct EvaluationProtocol {
   std::string label;        // for tables: "random starts"
   std::string description;  // one sentence for the results page
   bool drawn = true;        // its starts are drawn from the evaluation seed (false: the same every seed)
+  int runs = 0;             // runs of every start; 0: the budget's eval_runs
 };
+
+// Runs of every start of `protocol` under `budget`.
+inline int protocol_runs(const EvaluationProtocol& protocol, const Budget& budget) {
+  return protocol.runs > 0 ? protocol.runs : budget.eval_runs;
+}
 
 // One number of the paper: `value` (and its spread, when the paper gives one) of `metric` for
 // `method` on `variant`. `source` names the table it comes from.

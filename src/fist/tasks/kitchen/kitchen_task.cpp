@@ -1,7 +1,9 @@
 #include "fist/tasks/kitchen/kitchen_task.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <mutex>
 #include <thread>
@@ -10,6 +12,7 @@
 
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
+#include "fist/common/rng.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/experiments/results.h"
 #include "fist/experiments/stage_cache.h"
@@ -31,6 +34,16 @@ int kitchen_episodes_per_combination(const std::string& budget) {
 namespace {
 
 constexpr int kEpisodeSteps = 280;  // the authors' evaluation cap
+// The perturbed protocol moves the arm's joints (the robot's first 7 qpos values) by up to this
+// much from the reset; the fingers and the objects stay as they are.
+constexpr size_t kArmJoints = 7;
+constexpr double kPerturbedStartNoise = 0.25;
+
+std::string format_number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
 
 // The variants are task1 .. task4, the paper's order (kitchen_paper_tasks()).
 size_t task_index(const std::string& variant) {
@@ -69,8 +82,9 @@ class KitchenPipelineTask final : public Task {
     // wherever the last full-rate steps left them, and fine-tuning seeds of one pretrained model
     // scored 0.3 to 3.9 of 4 (docs/design.md, Kitchen reproduction).
     b.finetune_lr_schedule = "cosine";
-    // One start (D4RL's reset), ten episodes of it per seed, as the authors evaluate.
-    b.eval_starts = 1;
+    // D4RL's one reset, ten episodes of it per seed, as the authors evaluate; and ten perturbed
+    // starts, one episode each.
+    b.eval_starts = 10;
     b.eval_runs = 10;
     const int episodes = kitchen_episodes_per_combination(name);
     // (About 230 rows an episode: the data stage's progress line counts them.)
@@ -85,6 +99,7 @@ class KitchenPipelineTask final : public Task {
       b.distance_steps = 10000;
       b.distance_finetune_steps = 2000;
     } else if (name == "quick") {
+      b.eval_starts = 5;  // five perturbed starts a seed, to keep the quick run short
       b.skill_steps = 3000;
       b.distance_steps = 3000;
       b.distance_finetune_steps = 500;
@@ -93,6 +108,7 @@ class KitchenPipelineTask final : public Task {
       b.distance_steps = 20;
       b.distance_finetune_steps = 5;
       b.finetune_epochs = 1;
+      b.eval_starts = 2;
       b.eval_runs = 2;
     }
     return b;
@@ -162,13 +178,32 @@ class KitchenPipelineTask final : public Task {
   }
 
   std::vector<EvaluationProtocol> protocols() const override {
+    char perturbed[400];
+    std::snprintf(perturbed, sizeof perturbed,
+                  "'perturbed starts' are D4RL's reset with each of the arm's 7 joints moved by up to +-%.2f rad "
+                  "(uniform, drawn from the seed; fingers and objects as at the reset), each run once: the demos "
+                  "all begin at the reset, so a policy that only replays them is tested away from their start "
+                  "(beyond the paper).",
+                  kPerturbedStartNoise);
     return {{"reset", "D4RL's reset",
-             "Every episode starts from D4RL's fixed reset pose with its own observation noise, as the authors "
-             "evaluate.",
-             false}};
+             "'D4RL's reset': every episode starts from D4RL's fixed reset pose with its own observation noise, as "
+             "the authors evaluate.",
+             false},
+            {"perturbed", "perturbed starts", perturbed, true, 1}};
+  }
+  std::vector<SceneOption> scene_options() const override {
+    return {{"start-noise", "with --starts perturbed: the largest change of each arm joint from D4RL's reset, in "
+                            "rad (default " + format_number(kPerturbedStartNoise) + ")"}};
   }
   EvaluationScene scene(const std::string& variant, const std::map<std::string, std::string>& options) const override {
-    if (!options.empty()) throw Error("the Kitchen has no scene options (got '" + options.begin()->first + "')");
+    double start_noise = kPerturbedStartNoise;
+    for (const auto& [key, value] : options) {
+      if (key != "start-noise") throw Error("unknown Kitchen scene option '" + key + "' (expected start-noise)");
+      char* end = nullptr;
+      start_noise = std::strtod(value.c_str(), &end);
+      if (value.empty() || *end != '\0' || !(start_noise >= 0) || !std::isfinite(start_noise))
+        throw Error("--start-noise must be a number of rad >= 0, got '" + value + "'");
+    }
     const size_t t = task_index(variant);
     const KitchenTask order = kitchen_paper_tasks()[t].order;
     auto model = this->model();
@@ -177,11 +212,23 @@ class KitchenPipelineTask final : public Task {
     s.scorer = [order] { return std::unique_ptr<EpisodeScorer>(std::make_unique<KitchenScorer>(order)); };
     // A step is about 10 ms of physics: the batch's episodes step on every core.
     s.env_threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-    s.starts = [](const std::string& protocol, const Dataset&, int, uint64_t) {
-      if (protocol != "reset") throw Error("unknown Kitchen protocol '" + protocol + "' (expected reset)");
-      std::vector<double> start(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end());
-      start.resize(Kitchen::kQpos + Kitchen::kQvel, 0.0);
-      return std::vector<std::vector<double>>{start};
+    s.starts = [model, start_noise](const std::string& protocol, const Dataset&, int count, uint64_t seed) {
+      if (protocol != "reset" && protocol != "perturbed")
+        throw Error("unknown Kitchen protocol '" + protocol + "' (expected reset or perturbed)");
+      std::vector<double> reset(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end());
+      reset.resize(Kitchen::kQpos + Kitchen::kQvel, 0.0);
+      if (protocol == "reset") return std::vector<std::vector<double>>{reset};
+      if (count < 1) throw Error("Kitchen perturbed starts: at least 1 start, got " + std::to_string(count));
+      std::vector<std::vector<double>> starts;
+      Rng rng(derive_seed(seed, 0x7065727475726264ull));  // "perturbd"
+      for (int k = 0; k < count; ++k) {
+        std::vector<double> start = reset;
+        for (size_t j = 0; j < kArmJoints; ++j)
+          start[j] = std::clamp(start[j] + rng.uniform(-start_noise, start_noise), model->position_low()[j],
+                                model->position_high()[j]);
+        starts.push_back(std::move(start));
+      }
+      return starts;
     };
     s.render = [](const Dataset& demos, const Rollouts& rollouts, const std::string& title, const std::string& path) {
       // The sub-task timeline: the demos first, then every episode of the rollouts.

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "fist/common/error.h"
@@ -75,10 +76,44 @@ TEST(KitchenTask, EpisodesDrawTheirOwnNoiseWhateverTheBatchAndThreads) {
     EXPECT_EQ(alone.episodes[k].observations, batched.episodes[k].observations) << k;
 }
 
+// The perturbed protocol moves only the arm's 7 joints, each by at most the noise, the same way
+// for a seed and another way for another seed; the reset protocol is the reset alone.
+TEST(KitchenTask, PerturbedStartsMoveOnlyTheArmWithinTheNoise) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  const auto task = make_kitchen_task(tiny_config());
+  const EvaluationScene scene = task->scene("task1", {{"start-noise", "0.2"}});
+  const auto reset = scene.starts("reset", Dataset(), 5, 3);
+  ASSERT_EQ(reset.size(), 1u);
+  const auto starts = scene.starts("perturbed", Dataset(), 5, 3);
+  ASSERT_EQ(starts.size(), 5u);
+  double largest = 0;
+  for (const auto& s : starts) {
+    ASSERT_EQ(s.size(), reset.front().size());
+    for (size_t i = 0; i < s.size(); ++i) {
+      const double moved = std::abs(s[i] - reset.front()[i]);
+      if (i < 7) {
+        EXPECT_LE(moved, 0.2) << i;
+        largest = std::max(largest, moved);
+      } else {
+        EXPECT_EQ(moved, 0.0) << i;
+      }
+    }
+  }
+  EXPECT_GT(largest, 0.1);
+  EXPECT_NE(starts[0], starts[1]);
+  EXPECT_EQ(scene.starts("perturbed", Dataset(), 5, 3), starts);
+  EXPECT_NE(scene.starts("perturbed", Dataset(), 5, 4), starts);
+  EXPECT_EQ(task->scene("task1", {{"start-noise", "0"}}).starts("perturbed", Dataset(), 2, 3).front(), reset.front());
+  EXPECT_THROW(task->scene("task1", {{"start-noise", "-1"}}), Error);
+  EXPECT_THROW(task->scene("task1", {{"start-noise", "0.1x"}}), Error);
+  EXPECT_THROW(scene.starts("nowhere", Dataset(), 1, 0), Error);
+}
+
 // Every stage of the pipeline on the smoke budget, from the expert's data to FIST's evaluation
-// from D4RL's reset: the files are written, the pretraining data never completes the excluded
-// sub-task (the top burner), and the sub-task count lies in 0..4. Goal-BC runs beside it: without
-// the task's gradient clip its pretraining turned NaN within 5 steps on this data.
+// from D4RL's reset and from perturbed starts: the files are written, the pretraining data never
+// completes the excluded sub-task (the top burner), and the sub-task count lies in 0..4. Goal-BC
+// runs beside it: without the task's gradient clip its pretraining turned NaN within 5 steps on
+// this data.
 TEST(KitchenTask, RunsTaskOneEndToEnd) {
   KITCHEN_MODEL_OR_SKIP(model);
   const auto task = make_kitchen_task(tiny_config());
@@ -91,6 +126,8 @@ TEST(KitchenTask, RunsTaskOneEndToEnd) {
     const MethodResult* method = r.find(name);
     ASSERT_NE(method, nullptr) << name;
     EXPECT_EQ(method->per_seed.front().at(0).episodes, 2) << name;  // one start (the reset), 2 runs
+    EXPECT_EQ(method->per_seed.front().at(1).starts, 2) << name;    // perturbed: 2 starts, once each
+    EXPECT_EQ(method->per_seed.front().at(1).episodes, 2) << name;
     const double subtasks = method->per_seed.front().at(0).metrics.at(0).mean;
     EXPECT_GE(subtasks, 0.0) << name;
     EXPECT_LE(subtasks, 4.0) << name;
