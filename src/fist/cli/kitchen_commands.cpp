@@ -228,6 +228,11 @@ int render_command(const Argv& argv) {
   const Episode& episode = episodes[static_cast<size_t>(e)];
   const auto qpos = data.infos.find("qpos");
   const bool true_state = qpos != data.infos.end() && qpos->second.cols == Kitchen::kQpos;
+  // Captions count the sub-tasks done by each frame from the states themselves: a file's reward
+  // column may hold anything (an evaluation's trajectories hold zeros).
+  KitchenEpisodeSummary summary;
+  for (auto& s : summarize_kitchen_episodes(data, path))
+    if (s.begin == episode.begin) summary = std::move(s);
   std::vector<KitchenFrame> frames;
   std::stringstream in(args.str("steps"));
   std::string item;
@@ -243,8 +248,10 @@ int render_command(const Argv& argv) {
     KitchenFrame f;
     const double* q = true_state ? qpos->second.row(row) : data.observations.row(row);
     std::copy(q, q + Kitchen::kQpos, f.qpos.begin());
-    f.caption = "step " + std::to_string(row - episode.begin) + ", reward " +
-                std::to_string(static_cast<int>(data.rewards[static_cast<size_t>(row)]));
+    const int64_t done = std::count_if(summary.completed_at.begin(), summary.completed_at.end(),
+                                       [&](int64_t at) { return at <= row - episode.begin; });
+    f.caption = "step " + std::to_string(row - episode.begin) + ", " + std::to_string(done) + " sub-task" +
+                (done == 1 ? "" : "s") + " done";
     frames.push_back(f);
   }
   KitchenRenderOptions o;
