@@ -45,8 +45,6 @@ void write_graph_nodes(const ReplayGraph& graph, const std::string& path) {
 
 int evaluate_task(const Task& task, const Argv& argv) {
   const std::string kind = task.variant_kind();
-  std::string protocols;
-  for (const auto& p : task.protocols()) protocols += (protocols.empty() ? "" : ", ") + p.name;
   const Budget paper = task.budget("paper");
   Args args("fist evaluate " + task.name() + " --demos FILE --out DIR (--skills MODEL | --oracle) [options]",
             "Evaluates a policy on " + task.title() + " as the paper does: start states of a protocol, each run "
@@ -65,9 +63,11 @@ int evaluate_task(const Task& task, const Argv& argv) {
   const auto drawing = std::find_if(all_protocols.begin(), all_protocols.end(),
                                     [](const EvaluationProtocol& p) { return p.drawn; });
   const EvaluationProtocol& main_protocol = all_protocols.front();
-  std::string protocol_runs_text;
-  for (const auto& p : all_protocols)
+  std::string protocols, protocol_runs_text;
+  for (const auto& p : all_protocols) {
+    protocols += (protocols.empty() ? "" : ", ") + p.name;
     protocol_runs_text += (protocol_runs_text.empty() ? "" : ", ") + p.name + " " + std::to_string(protocol_runs(p, paper));
+  }
   args.option("starts", main_protocol.drawn ? std::to_string(paper.eval_starts) : main_protocol.name,
               (drawing == all_protocols.end() ? std::string()
                                               : "a number of start states drawn from --seed (protocol " + drawing->name +
