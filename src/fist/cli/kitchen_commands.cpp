@@ -42,7 +42,9 @@ void expert_options(Args& args) {
       .option("action-noise", "0.03", "N(0, sd^2) added to every action element")
       .option("speed-low", "0.7", "each episode's speed factor is drawn from [speed-low, speed-high]")
       .option("speed-high", "1.3", "")
-      .option("retries", "2", "times a sub-task that did not complete is tried again");
+      .option("retries", "2", "times a sub-task that did not complete is tried again")
+      .option("start-noise", "0",
+              "rad: each episode starts from D4RL's reset with every arm joint moved by up to this (0: the reset)");
 }
 
 KitchenEpisodeConfig episode_config(const Args& args) {
@@ -53,6 +55,8 @@ KitchenEpisodeConfig episode_config(const Args& args) {
   c.expert.speed_low = args.number("speed-low");
   c.expert.speed_high = args.number("speed-high");
   c.expert.retries = static_cast<int>(args.integer("retries"));
+  c.start_noise = args.number("start-noise");
+  if (!(c.start_noise >= 0)) throw Error("--start-noise must be a number of rad >= 0, got " + args.str("start-noise"));
   if (c.expert.speed_low <= 0 || c.expert.speed_high < c.expert.speed_low)
     throw Error("--speed-low and --speed-high must satisfy 0 < low <= high");
   return c;
@@ -60,7 +64,7 @@ KitchenEpisodeConfig episode_config(const Args& args) {
 
 int expert_command(const Argv& argv) {
   Args args("fist kitchen expert [--task 1..4|NAME|a,b,c,d | --combinations] [options]",
-            "Runs the scripted expert from D4RL's reset and measures it: per sub-task success in the contexts "
+            "Runs the scripted expert from D4RL's reset (or near it: --start-noise) and measures it: per sub-task success in the contexts "
             "the task creates, the whole task done in order, and the steps it took.");
   args.option("task", "1", "a paper task (1-4 or its name) or sub-tasks in order, comma separated")
       .flag("combinations", "run every one of the 24 data combinations instead of --task")
@@ -157,7 +161,7 @@ int data_command(const Argv& argv) {
   Args args("fist kitchen data --out DIR [options]",
             "Generates the Kitchen data set with the scripted expert: the 24 four-sub-task combinations, "
             "pretraining sets without each paper task's excluded sub-task, and demonstrations of the paper's "
-            "four tasks, in D4RL's kitchen layout. One shard per combination is kept when a run is killed; a "
+            "four tasks (from the reset, whatever --start-noise), in D4RL's kitchen layout. One shard per combination is kept when a run is killed; a "
             "rerun with the same settings makes only the missing ones.");
   args.required("out", "output folder")
       .option("episodes", "25", "episodes per combination")

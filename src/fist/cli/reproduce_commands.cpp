@@ -78,6 +78,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("worker-seeds", "", "internal (set by --jobs): run only these comma-separated seeds, as a worker")
       .option("worker-result", "", "internal (set by --jobs): where a worker writes its results")
       .flag("quiet", "no progress lines");
+  for (const auto& o : task.data_options()) args.option(o.name, "", o.help);
   if (!args.parse(argv)) return 0;
   // Every process would run the whole pipeline and write the same files.
   if (const auto parallel = data_parallel_settings_from_environment(); parallel.world_size > 1)
@@ -94,6 +95,12 @@ int reproduce_task(const Task& task, const Argv& argv) {
   }
   ReproductionOptions o;
   o.budget = task.budget(args.str("budget"));
+  for (const auto& option : task.data_options())
+    if (!args.str(option.name).empty()) {
+      o.budget.data_options[option.name] = args.str(option.name);
+      // The results page describes the data by this text.
+      if (!o.budget.data.empty()) o.budget.data += ", --" + option.name + " " + args.str(option.name);
+    }
   o.work_dir = args.str("work-dir") + "/" + o.budget.name;
   o.seed = args.seed("seed");
   o.threads = static_cast<int>(args.integer("threads"));
@@ -135,6 +142,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
                                      "--worker-seeds", seed_list(seeds), "--worker-result", result_file};
     if (o.finetune_epochs > 0) argv.insert(argv.end(), {"--finetune-epochs", std::to_string(o.finetune_epochs)});
     if (!args.str("demos").empty()) argv.insert(argv.end(), {"--demos", args.str("demos")});
+    for (const auto& [name, value] : budget.data_options) argv.insert(argv.end(), {"--" + name, value});
     return argv;
   };
   if (o.seeds < 1) throw Error("--seeds must be at least 1, got " + args.str("seeds"));

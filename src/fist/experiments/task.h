@@ -38,6 +38,9 @@ struct Budget {
   int64_t distance_finetune_steps = 0;
   int eval_starts = 50, eval_runs = 5;  // a drawn protocol's starts per evaluation seed; runs of each start
   int max_steps = 2000;               // episode cap
+  // Values of the task's data options (Task::data_options) given to `fist reproduce`; a setting
+  // left out keeps the task's default. They reach data_settings and generate_data.
+  std::map<std::string, std::string> data_options;
 };
 
 // The budget's numbers as one JSON object (the name and wording left out): what a result file
@@ -120,6 +123,9 @@ class Task {
   // the budget (the Kitchen generates one data set for its four tasks there, shard by shard).
   virtual Dataset generate_data(const std::string& variant, const Budget& budget, uint64_t seed,
                                 Progress* progress, const std::string& shared_dir) const = 0;
+  // Settings of the offline data that `fist reproduce <task>` offers as flags (the Kitchen:
+  // --data-start-noise), read from Budget::data_options; none by default.
+  virtual std::vector<SceneOption> data_options() const { return {}; }
   virtual std::string demo_settings(const std::string& variant, uint64_t seed) const = 0;
   virtual Dataset generate_demos(const std::string& variant, uint64_t seed) const = 0;
 

@@ -175,6 +175,22 @@ void Kitchen::reset() {
   reset_to(start);
 }
 
+std::vector<double> kitchen_reset_start() {
+  std::vector<double> start(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end());
+  start.resize(Kitchen::kQpos + Kitchen::kQvel, 0.0);
+  return start;
+}
+
+std::vector<double> kitchen_perturbed_start(const KitchenModel& model, double noise, Rng& rng) {
+  if (!(noise >= 0) || !std::isfinite(noise))
+    throw Error("Kitchen start noise must be a number of rad >= 0, got " + std::to_string(noise));
+  std::vector<double> start = kitchen_reset_start();
+  constexpr size_t kArmJoints = 7;  // the robot's first qpos values; the fingers follow
+  for (size_t j = 0; j < kArmJoints; ++j)
+    start[j] = std::clamp(start[j] + rng.uniform(-noise, noise), model.position_low()[j], model.position_high()[j]);
+  return start;
+}
+
 void Kitchen::reset_to(const double* start) {
   const mjModel* m = model_->model();
   mj_resetData(m, data_);

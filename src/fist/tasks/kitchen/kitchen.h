@@ -139,4 +139,11 @@ class Kitchen final : public Environment {
   Rng rng_;
 };
 
+// A start (qpos, then qvel) at D4RL's reset, at rest, with each of the arm's 7 joints moved by
+// U(-noise, noise), drawn from `rng` joint by joint and clipped to the joint's position limits;
+// the fingers and the objects stay as at the reset. Throws fist::Error unless noise >= 0.
+std::vector<double> kitchen_perturbed_start(const KitchenModel& model, double noise, Rng& rng);
+// D4RL's reset at rest in the same layout (the start kitchen_perturbed_start moves).
+std::vector<double> kitchen_reset_start();
+
 }  // namespace fist

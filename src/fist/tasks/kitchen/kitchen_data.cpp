@@ -1,7 +1,10 @@
 #include "fist/tasks/kitchen/kitchen_data.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
@@ -95,6 +98,8 @@ Dataset generate_kitchen_episodes(const KitchenTask& task, int episodes, uint64_
   if (task.empty()) throw Error("Kitchen episodes: the task has no sub-tasks");
   if (episodes < 0) throw Error("Kitchen episodes: episodes must be >= 0, got " + std::to_string(episodes));
   if (config.max_steps < 1) throw Error("Kitchen episodes: max_steps must be >= 1");
+  if (!(config.start_noise >= 0) || !std::isfinite(config.start_noise))
+    throw Error("Kitchen episodes: start noise must be a number of rad >= 0, got " + std::to_string(config.start_noise));
   auto model = config.model ? config.model : std::make_shared<const KitchenModel>(config.model_folder);
   Kitchen env(model, kitchen_default_goal());
   KitchenExpert expert(model, config.expert);
@@ -120,6 +125,11 @@ Dataset generate_kitchen_episodes(const KitchenTask& task, int episodes, uint64_
   for (int e = 0; e < episodes; ++e) {
     const uint64_t episode_seed = derive_seed(seed, static_cast<uint64_t>(e));
     env.reset(episode_seed);
+    if (config.start_noise > 0) {
+      Rng start_rng(derive_seed(episode_seed, 2));
+      const std::vector<double> start = kitchen_perturbed_start(*model, config.start_noise, start_rng);
+      env.reset_to(start.data());
+    }
     expert.begin(env, task, derive_seed(episode_seed, 1));
     reward.reset();
     // After the task is done the episode goes on while the expert backs away (at most

@@ -44,6 +44,9 @@ const KitchenPaperTask& kitchen_paper_task(const std::string& name);
 
 struct KitchenEpisodeConfig {
   int max_steps = 400;  // an episode the expert has not finished by then is cut (a timeout)
+  // rad: each episode starts from D4RL's reset with every arm joint moved by up to this
+  // (kitchen_perturbed_start, its own stream of the episode's seed); 0: the reset itself.
+  double start_noise = 0.0;
   KitchenExpertOptions expert;
   std::string model_folder;  // empty: FIST_KITCHEN_MODEL_DIR
   // A model already loaded (shared by worker threads; compiling takes about a second), used
@@ -54,8 +57,8 @@ struct KitchenEpisodeConfig {
   Precision precision = Precision::Float32;
 };
 
-// `episodes` expert episodes of `task` from D4RL's reset, episode e seeded with
-// derive_seed(seed, e) for both the observation noise and the expert. Rows as D4RL's kitchen
+// `episodes` expert episodes of `task` from D4RL's reset (moved by config.start_noise), episode e
+// seeded with derive_seed(seed, e) for the observation noise, the start and the expert. Rows as D4RL's kitchen
 // files: observations (60: noisy qpos, then D4RL's default goal block), actions (9), rewards (the
 // task's sub-tasks done in order so far), terminals (the last row of an episode that completed
 // the task, a few steps after the completing one), timeouts

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -203,6 +204,53 @@ TEST(KitchenData, AnExpertEpisodeIsTaggedRewardedInOrderAndEndsInATerminal) {
   for (int k = 0; k < kKitchenQposSize; ++k) EXPECT_EQ(d.observations.at(d.size() - 1, 30 + k), goal[static_cast<size_t>(k)]);
 }
 
+// With start noise every episode's first state is the reset with only the 7 arm joints moved, each
+// by at most the noise, differently per episode; without it, the reset itself.
+TEST(KitchenData, StartNoiseMovesOnlyTheArmOfEachEpisodesFirstStateWithinTheNoise) {
+  KITCHEN_MODEL_OR_SKIP(model);
+  KitchenEpisodeConfig config;
+  config.model = model;
+  config.max_steps = 2;  // the first states are what is checked
+  const KitchenTask task = kitchen_paper_tasks()[0].order;
+  const auto first_states = [&](const Dataset& d) {
+    std::vector<std::vector<double>> out;
+    const Array2D& qpos = d.infos.at("qpos");
+    for (const Episode& e : split_episodes(d))
+      out.emplace_back(qpos.row(e.begin), qpos.row(e.begin) + Kitchen::kQpos);
+    return out;
+  };
+  // (The simulator's own coordinates: the arm's as at the reset; the kettle's quaternion as the
+  // simulator keeps it.)
+  const auto reset = first_states(generate_kitchen_episodes(task, 3, 5, config));
+  ASSERT_EQ(reset.size(), 3u);
+  for (const auto& q : reset) {
+    EXPECT_EQ(q, reset.front());
+    for (size_t j = 0; j < 9; ++j) EXPECT_EQ(q[j], Kitchen::kInitQpos[j]) << j;
+  }
+
+  config.start_noise = 0.2;
+  const auto moved = first_states(generate_kitchen_episodes(task, 3, 5, config));
+  ASSERT_EQ(moved.size(), 3u);
+  for (const auto& q : moved) {
+    double largest = 0;
+    for (size_t j = 0; j < static_cast<size_t>(Kitchen::kQpos); ++j) {
+      const double change = std::abs(q[j] - reset.front()[j]);
+      if (j < 7) {
+        EXPECT_LE(change, 0.2 + 1e-12) << "joint " << j;
+        largest = std::max(largest, change);
+      } else {
+        EXPECT_EQ(change, 0.0) << "qpos " << j;
+      }
+    }
+    EXPECT_GT(largest, 0.01);
+  }
+  EXPECT_NE(moved[0], moved[1]);
+  EXPECT_EQ(first_states(generate_kitchen_episodes(task, 3, 5, config)), moved);
+
+  config.start_noise = -0.1;
+  expect_error([&] { generate_kitchen_episodes(task, 1, 5, config); }, {"start noise", ">= 0"});
+}
+
 TEST(KitchenDataset, AKilledRunKeepsItsShardsAndARerunMakesOnlyTheMissingOnes) {
   KITCHEN_MODEL_OR_SKIP(model);
   const fs::path dir = fs::temp_directory_path() / ("fist_kitchen_dataset_" + std::to_string(::getpid()));
@@ -235,9 +283,28 @@ TEST(KitchenDataset, AKilledRunKeepsItsShardsAndARerunMakesOnlyTheMissingOnes) {
     EXPECT_TRUE(fs::exists(dir / "demos" / ("task" + std::to_string(t) + ".h5")));
   }
 
-  // Other settings do not mix with these shards.
+  // Other settings do not mix with these shards, the episodes' start noise among them.
   c.seed = 1;
   expect_error([&] { generate_kitchen_dataset(dir.string(), c); }, {(dir / "shards").string(), "other settings"});
+  c.seed = 0;
+  c.episode.start_noise = 0.1;
+  expect_error([&] { generate_kitchen_dataset(dir.string(), c); }, {(dir / "shards").string(), "other settings"});
+  fs::remove_all(dir);
+
+  // With start noise the shards' episodes start away from the reset, the demos at it.
+  c.combinations = 2;
+  generate_kitchen_dataset(dir.string(), c);
+  const Dataset data = read_d4rl((dir / "kitchen_data.h5").string());
+  const Dataset demos = read_d4rl((dir / "demos" / "task1.h5").string());
+  // (Observed joints carry noise of at most 0.01.)
+  double data_change = 0, demo_change = 0;
+  for (int j = 0; j < 7; ++j) {
+    const double reset = Kitchen::kInitQpos[static_cast<size_t>(j)];
+    data_change = std::max(data_change, std::abs(data.observations.at(0, j) - reset));
+    demo_change = std::max(demo_change, std::abs(demos.observations.at(0, j) - reset));
+  }
+  EXPECT_GT(data_change, 0.02);
+  EXPECT_LE(demo_change, 0.01 + 1e-9);
   fs::remove_all(dir);
 }
 

@@ -26,7 +26,7 @@ std::string two_digits(size_t i) {
 }
 
 nlohmann::json settings_of(const KitchenDatasetConfig& c) {
-  return {{"generator_version", kKitchenDataGeneratorVersion},
+  nlohmann::json s = {{"generator_version", kKitchenDataGeneratorVersion},
           {"episodes_per_combination", c.episodes_per_combination},
           {"combinations", c.combinations},
           {"seed", c.seed},
@@ -40,6 +40,9 @@ nlohmann::json settings_of(const KitchenDatasetConfig& c) {
             {"pause_max", c.episode.expert.pause_max},
             {"action_noise", c.episode.expert.action_noise},
             {"retries", c.episode.expert.retries}}}};
+  // Only when set, so that shards made before the setting existed still match.
+  if (c.episode.start_noise > 0) s["start_noise"] = c.episode.start_noise;
+  return s;
 }
 
 }  // namespace
@@ -121,6 +124,9 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
 
   nlohmann::json tasks = nlohmann::json::array();
   const auto& paper = kitchen_paper_tasks();
+  // The demos start from the reset whatever the offline data's starts, as the pipeline's do.
+  KitchenEpisodeConfig demo_config = episode_config;
+  demo_config.start_noise = 0.0;
   for (size_t t = 0; t < paper.size(); ++t) {
     const std::string key = "task" + std::to_string(t + 1);
     const Dataset pretrain = drop_kitchen_subtasks(all, {paper[t].excluded}, "kitchen_data.h5");
@@ -128,7 +134,7 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
     size_t demo_episodes = 0;
     if (config.demos > 0) {
       const Dataset demos = generate_kitchen_episodes(paper[t].order, config.demos, kitchen_demo_seed(config.seed, t),
-                                                      episode_config);
+                                                      demo_config);
       write_d4rl((fs::path(dir) / "demos" / (key + ".h5")).string(), demos, w);
       demo_episodes = split_episodes(demos).size();
     }

@@ -29,9 +29,9 @@ struct KitchenDatasetSummary {
 
 // Writes under `dir`: shards/NN-<combination>.h5, kitchen_data.h5 (every combination),
 // pretrain/task<k>.h5 (kitchen_data without the combinations that hold task k's excluded
-// sub-task), demos/task<k>.h5 (`demos` episodes of task k's order, their own seeds), and
-// summary.json (per combination: episodes, how many completed it, mean length; per sub-task: the
-// expert's success in those contexts). Shards are reused when present and of this generator
+// sub-task), demos/task<k>.h5 (`demos` episodes of task k's order, their own seeds, from the
+// reset whatever the episodes' start noise), and summary.json (per combination: episodes, how
+// many completed it, mean length; per sub-task: the expert's success in those contexts). Shards are reused when present and of this generator
 // version and settings (their settings are kept in shards/settings.json).
 KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const KitchenDatasetConfig& config);
 

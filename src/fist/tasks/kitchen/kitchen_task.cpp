@@ -36,13 +36,21 @@ namespace {
 constexpr int kEpisodeSteps = 280;  // the authors' evaluation cap
 // The perturbed protocol moves the arm's joints (the robot's first 7 qpos values) by up to this
 // much from the reset; the fingers and the objects stay as they are.
-constexpr size_t kArmJoints = 7;
 constexpr double kPerturbedStartNoise = 0.25;
 
 std::string format_number(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%g", v);
   return text;
+}
+
+// The value of flag --`flag`: a number of rad >= 0, or fist::Error naming the flag.
+double parse_noise(const std::string& flag, const std::string& value) {
+  char* end = nullptr;
+  const double noise = std::strtod(value.c_str(), &end);
+  if (value.empty() || *end != '\0' || !(noise >= 0) || !std::isfinite(noise))
+    throw Error("--" + flag + " must be a number of rad >= 0, got '" + value + "'");
+  return noise;
 }
 
 // The variants are task1 .. task4, the paper's order (kitchen_paper_tasks()).
@@ -132,6 +140,10 @@ class KitchenPipelineTask final : public Task {
     return c;
   }
 
+  std::vector<SceneOption> data_options() const override {
+    return {{"data-start-noise", "rad: the offline data's episodes start from D4RL's reset with every arm joint moved by "
+                                 "up to this (default 0: the reset); the demos start from the reset either way"}};
+  }
   std::string data_settings(const std::string& variant, const Budget& budget, uint64_t seed) const override {
     nlohmann::json s = nlohmann::json::parse(shared_data_settings(budget, seed));
     s["excluded"] = kitchen_subtask_name(kitchen_paper_tasks()[task_index(variant)].excluded);
@@ -199,10 +211,7 @@ class KitchenPipelineTask final : public Task {
     double start_noise = kPerturbedStartNoise;
     for (const auto& [key, value] : options) {
       if (key != "start-noise") throw Error("unknown Kitchen scene option '" + key + "' (expected start-noise)");
-      char* end = nullptr;
-      start_noise = std::strtod(value.c_str(), &end);
-      if (value.empty() || *end != '\0' || !(start_noise >= 0) || !std::isfinite(start_noise))
-        throw Error("--start-noise must be a number of rad >= 0, got '" + value + "'");
+      start_noise = parse_noise(key, value);
     }
     const size_t t = task_index(variant);
     const KitchenTask order = kitchen_paper_tasks()[t].order;
@@ -215,19 +224,11 @@ class KitchenPipelineTask final : public Task {
     s.starts = [model, start_noise](const std::string& protocol, const Dataset&, int count, uint64_t seed) {
       if (protocol != "reset" && protocol != "perturbed")
         throw Error("unknown Kitchen protocol '" + protocol + "' (expected reset or perturbed)");
-      std::vector<double> reset(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end());
-      reset.resize(Kitchen::kQpos + Kitchen::kQvel, 0.0);
-      if (protocol == "reset") return std::vector<std::vector<double>>{reset};
+      if (protocol == "reset") return std::vector<std::vector<double>>{kitchen_reset_start()};
       if (count < 1) throw Error("Kitchen perturbed starts: at least 1 start, got " + std::to_string(count));
       std::vector<std::vector<double>> starts;
       Rng rng(derive_seed(seed, 0x7065727475726264ull));  // "perturbd"
-      for (int k = 0; k < count; ++k) {
-        std::vector<double> start = reset;
-        for (size_t j = 0; j < kArmJoints; ++j)
-          start[j] = std::clamp(start[j] + rng.uniform(-start_noise, start_noise), model->position_low()[j],
-                                model->position_high()[j]);
-        starts.push_back(std::move(start));
-      }
+      for (int k = 0; k < count; ++k) starts.push_back(kitchen_perturbed_start(*model, start_noise, rng));
       return starts;
     };
     s.render = [](const Dataset& demos, const Rollouts& rollouts, const std::string& title, const std::string& path) {
@@ -314,18 +315,30 @@ class KitchenPipelineTask final : public Task {
     c.workers = config_.data_workers > 0 ? config_.data_workers
                                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
     c.episode = episode_config();
+    c.episode.start_noise = data_start_noise(budget);
     return c;
+  }
+  static double data_start_noise(const Budget& budget) {
+    double noise = 0.0;
+    for (const auto& [key, value] : budget.data_options) {
+      if (key != "data-start-noise")
+        throw Error("unknown Kitchen data option '" + key + "' (expected data-start-noise)");
+      noise = parse_noise(key, value);
+    }
+    return noise;
   }
   // What changes the shared data set (the expert's settings are its defaults, under the version).
   std::string shared_data_settings(const Budget& budget, uint64_t seed) const {
-    return nlohmann::json{{"generator", "kitchen-data"},
-                          {"version", kKitchenDataGeneratorVersion},
-                          {"episodes_per_combination", kitchen_episodes_per_combination(budget.name)},
-                          {"combinations", budget.name == "smoke" ? config_.smoke_combinations : 0},
-                          {"seed", seed},
-                          {"max_steps", KitchenEpisodeConfig().max_steps},
-                          {"model", model_folder()}}
-        .dump();
+    nlohmann::json s{{"generator", "kitchen-data"},
+                     {"version", kKitchenDataGeneratorVersion},
+                     {"episodes_per_combination", kitchen_episodes_per_combination(budget.name)},
+                     {"combinations", budget.name == "smoke" ? config_.smoke_combinations : 0},
+                     {"seed", seed},
+                     {"max_steps", KitchenEpisodeConfig().max_steps},
+                     {"model", model_folder()}};
+    // Only when set, so that the reset's data keeps its key.
+    if (const double noise = data_start_noise(budget); noise > 0) s["start_noise"] = noise;
+    return s.dump();
   }
 
   KitchenTaskConfig config_;

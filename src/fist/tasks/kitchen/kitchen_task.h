@@ -3,7 +3,8 @@
 // reproduction): the paper's four tasks, each with one sub-task its pretraining data never shows.
 // The offline data is the scripted expert's 24 four-sub-task combinations, made once per budget
 // for every task (shard by shard, resumable) and filtered per task; the demos are 10 expert
-// episodes of the task's order; every episode starts from D4RL's reset and is scored by the
+// episodes of the task's order; every episode starts from D4RL's reset (the offline data's near it
+// with --data-start-noise; an evaluation protocol from perturbed starts) and is scored by the
 // sub-tasks completed in the task's order, within 280 steps.
 #include <memory>
 #include <string>

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "fist/common/error.h"
+#include "fist/common/test_support.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/evaluation/rollout.h"
 #include "fist/experiments/reproduction.h"
@@ -107,6 +108,30 @@ TEST(KitchenTask, PerturbedStartsMoveOnlyTheArmWithinTheNoise) {
   EXPECT_THROW(task->scene("task1", {{"start-noise", "-1"}}), Error);
   EXPECT_THROW(task->scene("task1", {{"start-noise", "0.1x"}}), Error);
   EXPECT_THROW(scene.starts("nowhere", Dataset(), 1, 0), Error);
+}
+
+// The data option --data-start-noise keys the offline data apart, except at 0, which is the
+// reset's data; the demos' key never moves; a bad value names the flag.
+TEST(KitchenTask, DataStartNoiseKeysTheOfflineDataApartButNotTheDemos) {
+  KITCHEN_MODEL_OR_SKIP(model);  // the settings name the model's folder
+  const auto task = make_kitchen_task(tiny_config());
+  ASSERT_EQ(task->data_options().size(), 1u);
+  EXPECT_EQ(task->data_options().front().name, "data-start-noise");
+  Budget budget = task->budget("paper");
+  const std::string reset = task->data_settings("task1", budget, 0);
+  EXPECT_EQ(reset.find("start_noise"), std::string::npos);
+  budget.data_options["data-start-noise"] = "0";
+  EXPECT_EQ(task->data_settings("task1", budget, 0), reset);
+  budget.data_options["data-start-noise"] = "0.25";
+  const std::string moved = task->data_settings("task1", budget, 0);
+  EXPECT_NE(moved, reset);
+  EXPECT_NE(moved.find("\"start_noise\":0.25"), std::string::npos) << moved;
+  EXPECT_EQ(task->demo_settings("task1", 0), make_kitchen_task(tiny_config())->demo_settings("task1", 0));
+  budget.data_options["data-start-noise"] = "-0.1";
+  expect_error([&] { task->data_settings("task1", budget, 0); }, {"--data-start-noise", "-0.1"});
+  budget.data_options.clear();
+  budget.data_options["start-noise"] = "0.1";
+  expect_error([&] { task->data_settings("task1", budget, 0); }, {"start-noise", "data-start-noise"});
 }
 
 // Every stage of the pipeline on the smoke budget, from the expert's data to FIST's evaluation
