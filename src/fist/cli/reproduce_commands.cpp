@@ -94,13 +94,10 @@ int reproduce_task(const Task& task, const Argv& argv) {
     variants = {args.str(kind)};
   }
   ReproductionOptions o;
-  o.budget = task.budget(args.str("budget"));
+  std::map<std::string, std::string> data_options;
   for (const auto& option : task.data_options())
-    if (!args.str(option.name).empty()) {
-      o.budget.data_options[option.name] = args.str(option.name);
-      // The results page describes the data by this text.
-      if (!o.budget.data.empty()) o.budget.data += ", --" + option.name + " " + args.str(option.name);
-    }
+    if (!args.str(option.name).empty()) data_options[option.name] = args.str(option.name);
+  o.budget = with_data_options(task.budget(args.str("budget")), data_options);
   o.work_dir = args.str("work-dir") + "/" + o.budget.name;
   o.seed = args.seed("seed");
   o.threads = static_cast<int>(args.integer("threads"));
@@ -195,7 +192,9 @@ int report_task(const Task& task, const Argv& argv) {
   const auto results = read_results(task, dir, split_list(args.str(kind + "s")), finetune, finetune_epochs);
   std::filesystem::create_directories(out);
   render_report_png(task, results, args.str("starts"), out + "/results.png");
-  const std::string md = report_markdown(task, results, budget, "results.png", args.str("starts"));
+  // The page names the data the results were made on, as `fist reproduce` recorded it.
+  const std::string md = report_markdown(task, results, with_data_options(budget, common_data_options(results)),
+                                         "results.png", args.str("starts"));
   write_text_atomically(out + "/results.md", md);
   std::printf("%s\nwritten to %s/results.md and %s/results.png\n", md.c_str(), out.c_str(), out.c_str());
   return 0;

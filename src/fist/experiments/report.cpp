@@ -196,6 +196,26 @@ std::vector<VariantResult> read_results(const Task& task, const std::string& bud
   return results;
 }
 
+std::map<std::string, std::string> common_data_options(const std::vector<VariantResult>& results) {
+  std::map<std::string, std::string> options;
+  for (size_t i = 0; i < results.size(); ++i) {
+    const auto these = data_options_of_settings(results[i].budget_settings);
+    if (i == 0) {
+      options = these;
+    } else if (these != options) {
+      const auto text = [](const std::map<std::string, std::string>& o) {
+        std::string t;
+        for (const auto& [name, value] : o) t += (t.empty() ? "" : " ") + ("--" + name + " " + value);
+        return t.empty() ? std::string("the default data") : t;
+      };
+      throw Error(results[i].directory + "/result.json was made on other data (" + text(these) + ") than " +
+                  results[0].directory + "/result.json (" + text(options) +
+                  "): report each data set on a page of its own (its own work directory)");
+    }
+  }
+  return options;
+}
+
 std::string report_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget,
                             const std::string& png_name, const std::string& protocol) {
   const size_t shown = protocol_index(task, protocol);

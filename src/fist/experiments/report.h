@@ -3,6 +3,7 @@
 // `fist reproduce <task>` leaves in each variant's directory: the tables of results_markdown, a
 // check of the paper's claims against our numbers (where they disagree, the page says so), and one
 // PNG bar chart of the task's normalised chart metric, as the paper's figures.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,10 @@ namespace fist {
 std::vector<VariantResult> read_results(const Task& task, const std::string& budget_dir,
                                         const std::vector<std::string>& variants = {},
                                         const std::string& finetune = "all", int finetune_epochs = 0);
+
+// The data options (`fist reproduce --data-...`) every one of `results` was made with. Throws
+// fist::Error naming two result files when they differ: one page describes one data set.
+std::map<std::string, std::string> common_data_options(const std::vector<VariantResult>& results);
 
 // The page's markdown; `png_name` is the picture's file name as the page links it, `protocol` the
 // protocol the chart shows.

@@ -100,4 +100,49 @@ TEST(BudgetSettings, NameTheFineTuningScheduleOnlyWhenNotConstant) {
   EXPECT_NE(cosine, constant);
 }
 
+// Data options given to `fist reproduce` are part of the budget's settings (so results of other
+// data never merge), only when given, and read back from them for the results page.
+TEST(BudgetSettings, RecordTheDataOptionsOnlyWhenGivenAndReadThemBack) {
+  Budget b;
+  b.name = "paper";
+  b.data = "25 episodes per combination";
+  const std::string none = budget_settings_json(b);
+  EXPECT_EQ(none.find("data_options"), std::string::npos) << none;
+  EXPECT_TRUE(data_options_of_settings(none).empty());
+  EXPECT_TRUE(data_options_of_settings("").empty());  // a file older than the settings
+  const Budget noisy = with_data_options(b, {{"data-start-noise", "0.25"}});
+  EXPECT_EQ(noisy.data, "25 episodes per combination, --data-start-noise 0.25");
+  const std::string settings = budget_settings_json(noisy);
+  EXPECT_NE(settings, none);
+  EXPECT_EQ(data_options_of_settings(settings), (std::map<std::string, std::string>{{"data-start-noise", "0.25"}}));
+}
+
+// The page `fist report` writes names the data options the results were made with, as the one
+// `fist reproduce` writes does, and refuses to describe results of two data sets as one.
+TEST(Report, NamesTheDataTheResultsWereMadeOnAndRefusesTwoDataSets) {
+  const auto task = make_pointmaze_task();
+  const Budget budget = task->budget("quick");
+  VariantResult a = left_with({method("fist", 300, 0, 1.0)});
+  a.directory = "runs/a/quick/left";
+  a.budget_settings = budget_settings_json(with_data_options(budget, {{"data-noise", "0.1"}}));
+  const auto options = common_data_options({a, a});
+  EXPECT_EQ(options, (std::map<std::string, std::string>{{"data-noise", "0.1"}}));
+  const std::string md = report_markdown(*task, {a}, with_data_options(budget, options), "r.png", "replay");
+  EXPECT_NE(md.find(std::to_string(budget.transitions) + " offline transitions, --data-noise 0.1"), std::string::npos)
+      << md;
+  VariantResult b = a;
+  b.directory = "runs/b/quick/left";
+  b.budget_settings = budget_settings_json(budget);
+  try {
+    common_data_options({a, b});
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("runs/b/quick/left/result.json was made on other data (the default data) than "
+                        "runs/a/quick/left/result.json (--data-noise 0.1)"),
+              std::string::npos)
+        << what;
+  }
+}
+
 }  // namespace fist

@@ -19,7 +19,24 @@ std::string budget_settings_json(const Budget& b) {
                         {"max_steps", b.max_steps}};
   // Only when not constant, so that result files written before the setting existed still match.
   if (b.finetune_lr_schedule != "constant") j["finetune_lr_schedule"] = b.finetune_lr_schedule;
+  if (!b.data_options.empty()) j["data_options"] = b.data_options;
   return j.dump();
+}
+
+Budget with_data_options(Budget budget, const std::map<std::string, std::string>& options) {
+  for (const auto& [name, value] : options) {
+    budget.data_options[name] = value;
+    if (budget.data.empty()) budget.data = std::to_string(budget.transitions) + " offline transitions";
+    budget.data += ", --" + name + " " + value;
+  }
+  return budget;
+}
+
+std::map<std::string, std::string> data_options_of_settings(const std::string& budget_settings) {
+  if (budget_settings.empty()) return {};
+  const auto j = nlohmann::json::parse(budget_settings);
+  if (!j.contains("data_options")) return {};
+  return j.at("data_options").get<std::map<std::string, std::string>>();
 }
 
 void Task::check_variant(const std::string& variant) const {

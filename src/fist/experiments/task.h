@@ -45,7 +45,13 @@ struct Budget {
 
 // The budget's numbers as one JSON object (the name and wording left out): what a result file
 // records so that results of an earlier build's budget of the same name are not merged with this one's.
+// Its data options, when any are given, are in it as "data_options".
 std::string budget_settings_json(const Budget& budget);
+// `budget` with these data options (flag name without "--", value) set, and named in its data text so
+// that a results page says which data the methods were trained on.
+Budget with_data_options(Budget budget, const std::map<std::string, std::string>& options);
+// The data options recorded in budget_settings_json's text (none in files older than them).
+std::map<std::string, std::string> data_options_of_settings(const std::string& budget_settings);
 
 // A set of start states the task evaluates from ("random": drawn from the seed; "demos": the
 // demonstrations' own first states).
