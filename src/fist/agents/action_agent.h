@@ -26,6 +26,8 @@ class ActionAgent final : public BatchPolicy {
   ActionAgent(DenseNetwork policy, int64_t state_dim, int64_t action_dim, std::unique_ptr<DemoLookup> lookup,
               int64_t max_batch, ActionAgentOptions options = {});
   int64_t max_batch() const override { return max_batch_; }
+  int64_t observation_size() const override { return state_dim_; }
+  int64_t action_size() const override { return action_dim_; }
   void reset(int64_t slot, uint64_t seed) override;
   void act_batch(int64_t n, const double* observations, double* actions) override;
 

@@ -12,6 +12,15 @@ FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::v
     : nets_(std::move(networks)), options_(options), state_dim_(nets_.state_dim), action_dim_(nets_.action_dim),
       latent_dim_(nets_.latent_dim), goal_dim_(nets_.goal_dim > 0 ? nets_.goal_dim : nets_.state_dim) {
   if (options_.reselect_every < 1) throw Error("FIST policy: re-selection interval must be at least 1 step");
+  if (options_.horizon <= 0) {
+    if (nets_.horizon <= 0)
+      throw Error("FIST policy: give the look-ahead horizon H (the networks do not record the one they were trained on)");
+    options_.horizon = nets_.horizon;
+  } else if (nets_.horizon > 0 && options_.horizon != nets_.horizon) {
+    throw Error("FIST policy: a look-ahead of H = " + std::to_string(options_.horizon) +
+                " steps, but the skills were trained on windows of H = " + std::to_string(nets_.horizon) +
+                " (the inverse model maps a state and the one H steps later to a skill)");
+  }
   if (options_.half_precision_weights)
     for (DenseNetwork* net : {&nets_.decoder, &nets_.inverse, &nets_.state_prior, &nets_.distance_encoder})
       if (!net->empty()) net->use_half_precision_weights();

@@ -32,6 +32,7 @@ struct FistNetworks {
   int64_t goal_dim = 0;  // leading coordinates of the target the inverse model reads (0: all)
   bool goal_relative = false;  // the inverse model reads them minus the state's own
   int64_t hidden_state_dims = 0;  // leading state coordinates the networks read as 0
+  int64_t horizon = 0;  // H of the windows the skills were trained on (0: not known)
   float log_sigma_min = -10.f, log_sigma_max = 2.f;
 };
 
@@ -44,7 +45,9 @@ enum class SkillSource {
 };
 
 struct FistPolicyOptions {
-  int64_t horizon = 10;                   // H: look-ahead along the demo
+  // H: look-ahead along the demo. 0: the networks' own (FistNetworks::horizon); another value
+  // than theirs is refused, since the inverse model maps a state and the one H later to a skill.
+  int64_t horizon = 10;
   LookupDistance distance = LookupDistance::Learned;
   int64_t lookup_dims = 0;                // Euclidean look-up over the first k coordinates (0: all)
   SkillSource source = SkillSource::InverseLookahead;
@@ -64,6 +67,8 @@ class FistPolicy final : public BatchPolicy {
   // Starts a new episode in `slot`: re-selects z at the next step, reseeds z sampling.
   void reset(int64_t slot, uint64_t seed) override;
   int64_t max_batch() const override { return options_.max_batch; }
+  int64_t observation_size() const override { return state_dim_; }
+  int64_t action_size() const override { return action_dim_; }
   void reset(uint64_t seed) { reset(0, seed); }
   // One control step for slot 0: observation [S] -> action [A].
   void act(const double* observation, double* action) { act_batch(1, observation, action); }

@@ -38,6 +38,8 @@ class FromAnywherePolicy final : public BatchPolicy {
   // 0 (the default): the node's own target.
   void set_plan_lead(float lead, float max_cost);
   int64_t max_batch() const override { return fist_->max_batch(); }
+  int64_t observation_size() const override { return fist_->observation_size(); }
+  int64_t action_size() const override { return fist_->action_size(); }
   void reset(int64_t slot, uint64_t seed) override {
     fist_->reset(slot, seed);
     if (off_demo_) off_demo_->reset(slot, seed);

@@ -17,6 +17,8 @@ class TargetFedPolicy final : public BatchPolicy {
   using TargetFunction = std::function<void(const double* observation, double* target)>;
   TargetFedPolicy(std::unique_ptr<FistPolicy> skills, TargetFunction target);
   int64_t max_batch() const override { return skills_->max_batch(); }
+  int64_t observation_size() const override { return skills_->observation_size(); }
+  int64_t action_size() const override { return skills_->action_size(); }
   void reset(int64_t slot, uint64_t seed) override { skills_->reset(slot, seed); }
   void act_batch(int64_t n, const double* observations, double* actions) override;
 

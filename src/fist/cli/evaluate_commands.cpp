@@ -8,19 +8,18 @@
 #include <memory>
 #include <sstream>
 
-#include "fist/agents/export_networks.h"
 #include "fist/agents/from_anywhere_policy.h"
+#include "fist/agents/load_networks.h"
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
+#include "fist/evaluation/policy_fit.h"
 #include "fist/evaluation/rollout.h"
 #include "fist/experiments/task.h"
 #include "fist/tasks/registry.h"
-#include "fist/training/distance_trainer.h"
-#include "fist/training/skill_trainer.h"
 
 namespace fist::cli {
 namespace {
@@ -78,7 +77,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .option("max-steps", std::to_string(paper.max_steps), "episode cap")
       .option("env-threads", "", "threads that step the episodes' environments (default: the task's choice)")
       .option("seed", "0", "seed of the start states and of the policy's sampling")
-      .option("horizon", "10", "look-ahead H along the demo")
+      .option("horizon", "", "look-ahead H along the demo (default: the H the skill model was trained on)", "N")
       .option("reselect", "1", "env steps between skill re-selections (k)")
       .option("plan-data", "",
               "offline data (HDF5): FIST from anywhere, planning over it toward the demos where no demo state is "
@@ -118,15 +117,24 @@ int evaluate_task(const Task& task, const Argv& argv) {
   std::map<std::string, std::string> scene_options;
   for (const auto& o : task.scene_options())
     if (!args.str(o.name).empty()) scene_options[o.name] = args.str(o.name);
-  const EvaluationScene scene = task.scene(args.str(kind), scene_options);
+  const std::string variant = task.variant_named(args.str(kind));
+  const EvaluationScene scene = task.scene(variant, scene_options);
+  // Where the results go, checked before any work.
+  const std::string dir = args.str("out");
+  check_writable_directory(dir, "--out");
   const Dataset demos = read_dataset(args.str("demos"));
+  // One environment of the scene, that every model and data file is checked against before the
+  // first step (a model of another task would read and write past the arrays it is handed).
+  const std::unique_ptr<Environment> probe = scene.environment();
+  const std::string environment = task.title() + " " + variant;
+  check_sizes_fit("--demos " + args.str("demos"), demos.observation_dim(), demos.action_dim(), *probe, environment);
   std::string protocol = args.str("starts");
   int count = paper.eval_starts;
   if (!protocol.empty() && protocol.find_first_not_of("0123456789") == std::string::npos) {
     count = static_cast<int>(args.integer("starts"));
-    if (count < 1) throw Error("--starts: at least 1 start state, got " + protocol);
+    if (count < 1) throw UsageError("--starts: at least 1 start state, got " + protocol);
     if (drawing == all_protocols.end())
-      throw Error("--starts " + protocol + ": " + task.title() + " draws no starts; give a protocol: " + protocols);
+      throw UsageError("--starts " + protocol + ": " + task.title() + " draws no starts; give a protocol: " + protocols);
     protocol = drawing->name;
   }
   const auto chosen = std::find_if(all_protocols.begin(), all_protocols.end(),
@@ -138,54 +146,60 @@ int evaluate_task(const Task& task, const Argv& argv) {
   rc.max_steps = static_cast<int>(args.integer("max-steps"));
   rc.seed = args.seed("seed");
   rc.env_threads = args.str("env-threads").empty() ? scene.env_threads : static_cast<int>(args.integer("env-threads"));
-  if (rc.env_threads < 1) throw Error("--env-threads must be at least 1, got " + args.str("env-threads"));
+  if (rc.env_threads < 1) throw UsageError("--env-threads must be at least 1, got " + args.str("env-threads"));
   const int64_t batch = static_cast<int64_t>(starts.size()) * rc.runs;
   // Before the policy that writes to it, so it is closed after the policy is gone.
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> trace(nullptr, &std::fclose);
   std::unique_ptr<BatchPolicy> policy;
   std::string who = "FIST";
   if (args.is_set("oracle")) {
-    if (!scene.reference) throw Error(task.title() + " has no reference policy for --oracle");
+    if (!scene.reference) throw UsageError(task.title() + " has no reference policy for --oracle");
     policy = scene.reference(batch);
     who = scene.reference_name;
   } else {
-    if (args.str("skills").empty()) throw Error("give --skills MODEL (or --oracle)");
+    if (args.str("skills").empty()) throw UsageError("give --skills MODEL (or --oracle)");
     FistPolicyOptions o;
-    o.horizon = args.integer("horizon");
+    o.horizon = args.str("horizon").empty() ? 0 : args.integer("horizon");
+    if (args.given("horizon") && o.horizon < 1) throw UsageError("--horizon must be at least 1, got " + args.str("horizon"));
     o.reselect_every = static_cast<int>(args.integer("reselect"));
     o.sample_z = !args.is_set("mean-z");
     o.half_precision_weights = args.is_set("half-weights");
     o.max_batch = batch;
     const std::string lookup = args.str("lookup");
     if (lookup != "learned" && lookup != "euclidean")
-      throw Error("--lookup must be learned or euclidean, got '" + lookup + "'");
+      throw UsageError("--lookup must be learned or euclidean, got '" + lookup + "'");
     o.distance = lookup == "learned" ? LookupDistance::Learned : LookupDistance::Euclidean;
     o.lookup_dims = args.integer("lookup-dims");
     if (o.lookup_dims != 0 && o.distance != LookupDistance::Euclidean)
-      throw Error("--lookup-dims needs --lookup euclidean (got --lookup " + lookup + ")");
-    auto model = load_skill_model(args.str("skills"));
-    DistanceModel distance{nullptr};
+      throw UsageError("--lookup-dims needs --lookup euclidean (got --lookup " + lookup + ")");
+    std::string distance_path;
     if (o.distance == LookupDistance::Learned) {
-      if (args.str("distance-model").empty()) throw Error("--lookup learned needs --distance-model MODEL");
-      distance = load_distance_model(args.str("distance-model"));
+      if (args.str("distance-model").empty()) throw UsageError("--lookup learned needs --distance-model MODEL");
+      distance_path = args.str("distance-model");
     }
-    auto fist = std::make_unique<FistPolicy>(export_fist_networks(*model, distance ? distance.get() : nullptr), demos,
-                                             split_episodes(demos), o);
+    FistNetworks networks = load_fist_networks(args.str("skills"), distance_path);
+    check_sizes_fit("--skills " + args.str("skills"), networks.state_dim, networks.action_dim, *probe, environment);
+    const DenseNetwork distance_encoder = networks.distance_encoder;  // empty without a distance model
+    const bool has_distance = !distance_encoder.empty();
+    auto fist = std::make_unique<FistPolicy>(std::move(networks), demos, split_episodes(demos), o);
+    o.horizon = fist->options().horizon;
     if (args.str("plan-data").empty()) {
       if (!args.str("plan-trace").empty() || !args.str("plan-graph-csv").empty())
-        throw Error("--plan-trace and --plan-graph-csv need --plan-data");
+        throw UsageError("--plan-trace and --plan-graph-csv need --plan-data");
       policy = std::move(fist);
     } else {
       if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
-        throw Error("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
+        throw UsageError("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
       const LookupDistance plan_distance =
           args.str("plan-distance") == "euclidean" ? LookupDistance::Euclidean : LookupDistance::Learned;
       const double plan_near = args.number("plan-near");
-      if (!(plan_near >= 0)) throw Error("--plan-near must be at least 0, got '" + args.str("plan-near") + "'");
+      if (!(plan_near >= 0)) throw UsageError("--plan-near must be at least 0, got '" + args.str("plan-near") + "'");
       const std::string plan_lookup = args.str("plan-lookup");
       if (plan_lookup != "progress" && plan_lookup != "nearest")
-        throw Error("--plan-lookup must be progress or nearest, got '" + plan_lookup + "'");
+        throw UsageError("--plan-lookup must be progress or nearest, got '" + plan_lookup + "'");
       const Dataset data = read_dataset(args.str("plan-data"));
+      check_sizes_fit("--plan-data " + args.str("plan-data"), data.observation_dim(), data.action_dim(), *probe,
+                      environment);
       ReplayGraphOptions g;
       g.horizon = o.horizon;
       g.max_nodes = args.integer("plan-nodes");
@@ -194,43 +208,42 @@ int evaluate_task(const Task& task, const Argv& argv) {
       g.seed = args.seed("seed");
       g.euclidean_dims = args.integer("plan-dims");
       g.link_steps = args.integer("plan-link-steps");
-      if (g.link_steps < 1) throw Error("--plan-link-steps must be at least 1, got '" + args.str("plan-link-steps") + "'");
+      if (g.link_steps < 1) throw UsageError("--plan-link-steps must be at least 1, got '" + args.str("plan-link-steps") + "'");
       if (g.euclidean_dims != 0 && plan_distance != LookupDistance::Euclidean)
-        throw Error("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
-      if (plan_distance == LookupDistance::Learned && !distance)
-        throw Error("--plan-distance learned needs --distance-model MODEL");
+        throw UsageError("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
+      if (plan_distance == LookupDistance::Learned && !has_distance)
+        throw UsageError("--plan-distance learned needs --distance-model MODEL");
       auto graph = std::make_unique<ReplayGraph>(data, split_episodes(data), demos, split_episodes(demos), plan_distance,
-                                                 distance ? export_distance_encoder(*distance) : DenseNetwork{}, g,
-                                                 batch);
+                                                 distance_encoder, g, batch);
       std::fprintf(stderr, "plan graph: %lld nodes (%lld from the data), %lld links\n",
                    static_cast<long long>(graph->size()), static_cast<long long>(graph->offline_nodes()),
                    static_cast<long long>(graph->link_count()));
       if (!args.str("plan-graph-csv").empty()) write_graph_nodes(*graph, args.str("plan-graph-csv"));
-      const float near = median_squared_distance(data, split_episodes(data), o.distance,
-                                                 distance ? export_distance_encoder(*distance) : DenseNetwork{},
-                                                 o.horizon, g.calibration_pairs, g.seed, o.lookup_dims);
+      const float near = median_squared_distance(data, split_episodes(data), o.distance, distance_encoder, o.horizon,
+                                                 g.calibration_pairs, g.seed, o.lookup_dims);
       const float near_squared = static_cast<float>(plan_near * plan_near) * near;
       const double plan_leave = args.str("plan-leave").empty() ? plan_near : args.number("plan-leave");
       if (!(plan_leave >= plan_near))
-        throw Error("--plan-leave must be at least --plan-near (" + args.str("plan-near") + "), got '" +
+        throw UsageError("--plan-leave must be at least --plan-near (" + args.str("plan-near") + "), got '" +
                     args.str("plan-leave") + "'");
       std::unique_ptr<FistPolicy> off_demo;
       if (!args.str("plan-skills").empty()) {
-        auto plan_model = load_skill_model(args.str("plan-skills"));
-        off_demo = std::make_unique<FistPolicy>(export_fist_networks(*plan_model, distance ? distance.get() : nullptr),
-                                                demos, split_episodes(demos), o);
+        FistNetworks plan_networks = load_fist_networks(args.str("plan-skills"), distance_path);
+        check_sizes_fit("--plan-skills " + args.str("plan-skills"), plan_networks.state_dim, plan_networks.action_dim,
+                        *probe, environment);
+        off_demo = std::make_unique<FistPolicy>(std::move(plan_networks), demos, split_episodes(demos), o);
       }
       auto anywhere = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph),
                                                            near_squared, plan_lookup == "progress");
       anywhere->set_leave_demo_squared(static_cast<float>(plan_leave * plan_leave) * near);
       if (args.number("plan-lead") > 0 && plan_distance != LookupDistance::Euclidean)
-        throw Error("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
+        throw UsageError("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
       anywhere->set_plan_lead(static_cast<float>(args.number("plan-lead")), static_cast<float>(args.number("plan-lead-max")));
       if (!args.str("plan-trace").empty()) {
         const std::filesystem::path trace_path(args.str("plan-trace"));
         if (trace_path.has_parent_path()) std::filesystem::create_directories(trace_path.parent_path());
         trace.reset(std::fopen(trace_path.c_str(), "w"));
-        if (!trace) throw Error("--plan-trace: cannot write '" + args.str("plan-trace") + "'");
+        if (!trace) throw UsageError("--plan-trace: cannot write '" + args.str("plan-trace") + "'");
         anywhere->trace_to(trace.get());
       }
       policy = std::move(anywhere);
@@ -241,11 +254,10 @@ int evaluate_task(const Task& task, const Argv& argv) {
   Progress progress("evaluate", batch, "episodes", !args.is_set("quiet"));
   const Rollouts ev = run_rollouts(scene.environment, scene.scorer, metrics, *policy, starts, rc, &progress);
   progress.finish();
-  const std::string dir = args.str("out");
   write_rollouts(ev, metrics, dir + "/eval.json", dir + "/eval.csv");
   if (!args.str("trajectories").empty()) write_d4rl(args.str("trajectories"), rollouts_dataset(ev));
   // The picture names the scene: the variant, or the scene options that replace parts of it.
-  std::string where = scene_options.empty() ? args.str(kind) : std::string();
+  std::string where = scene_options.empty() ? variant : std::string();
   for (const auto& [name, value] : scene_options)
     where += (where.empty() ? "" : " ") + name + "=" + std::filesystem::path(value).filename().string();
   scene.render(demos, ev, who + " on " + task.title() + " " + where, dir + "/rollouts.png");

@@ -15,6 +15,7 @@
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
 #include "fist/common/rng.h"
+#include "fist/evaluation/policy_fit.h"
 
 namespace fist {
 
@@ -72,6 +73,8 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
     if (static_cast<int>(s.size()) != envs.front()->start_size())
       throw Error("evaluation: a start state has " + std::to_string(s.size()) + " values, the environment takes " +
                   std::to_string(envs.front()->start_size()));
+  check_sizes_fit("evaluation: the policy", policy.observation_size(), policy.action_size(), *envs.front(),
+                  "the environment");
   result.observation_size = S;
   result.action_size = A;
   const size_t M = metrics.size();

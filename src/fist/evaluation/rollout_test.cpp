@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
-#include "fist/common/error.h"
-
 #include <cmath>
+#include <tuple>
+
+#include "fist/common/error.h"
+#include "fist/common/test_support.h"
 
 #include "fist/experiments/task.h"
 #include "fist/tasks/pointmaze/oracle_policy.h"
@@ -181,6 +183,39 @@ TEST(Rollout, UnrecordedEpisodesAreNoDataset) {
   const auto r = run_rollouts(scene.environment, scene.scorer, kLengthAndSuccess, oracle,
                               scene.starts("random", Dataset(), 1, 0), c);
   EXPECT_THROW(rollouts_dataset(r), Error);
+}
+
+}  // namespace fist
+
+namespace fist {
+namespace {
+
+// A policy of other sizes than the environment's; acting would read and write past the arrays.
+class SizedPolicy final : public BatchPolicy {
+ public:
+  SizedPolicy(int64_t observation, int64_t action) : observation_(observation), action_(action) {}
+  int64_t max_batch() const override { return 1; }
+  int64_t observation_size() const override { return observation_; }
+  int64_t action_size() const override { return action_; }
+  void reset(int64_t, uint64_t) override {}
+  void act_batch(int64_t, const double*, double*) override { ADD_FAILURE() << "a policy that does not fit acted"; }
+
+ private:
+  int64_t observation_, action_;
+};
+
+}  // namespace
+
+TEST(Rollout, APolicyOfOtherSizesThanTheEnvironmentsIsRefusedBeforeTheFirstStep) {
+  const EvaluationScene scene = left_scene();
+  const auto starts = scene.starts("random", Dataset(), 1, 0);
+  for (const auto& [observation, action, expected] :
+       {std::tuple<int64_t, int64_t, const char*>{6, 2, "observations of 6 values and actions of 2"},
+        {4, 8, "observations of 4 values and actions of 8"}}) {
+    SizedPolicy policy(observation, action);
+    expect_error([&] { run_rollouts(scene.environment, scene.scorer, kLengthAndSuccess, policy, starts, {}); },
+                 {"the policy does not fit the environment", expected, "observations of 4 values and actions of 2"});
+  }
 }
 
 }  // namespace fist

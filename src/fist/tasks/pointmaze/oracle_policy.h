@@ -14,6 +14,8 @@ class OraclePolicy final : public BatchPolicy {
   OraclePolicy(const MazeLayout& layout, std::array<double, 2> target, int64_t max_batch,
                const WaypointControllerConfig& config = {});
   int64_t max_batch() const override { return static_cast<int64_t>(controllers_.size()); }
+  int64_t observation_size() const override { return 4; }  // (x, y, vx, vy)
+  int64_t action_size() const override { return 2; }
   void reset(int64_t slot, uint64_t seed) override;
   void act_batch(int64_t n, const double* observations, double* actions) override;
 
