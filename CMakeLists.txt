@@ -127,6 +127,7 @@ fist_layer(evaluation DEPS fist_envs fist_agents PkgConfig::CAIRO)
 fist_layer(experiments DEPS fist_evaluation)
 fist_layer(tasks DEPS fist_experiments mujoco::mujoco PkgConfig::CAIRO PkgConfig::OSMESA)
 fist_layer(cli DEPS fist_tasks)
+target_compile_definitions(fist_cli PRIVATE FIST_VERSION="${PROJECT_VERSION}")
 # The Python module is the layer above the command line (its sources are built as the module).
 set(FIST_PYTHON_DIR ${CMAKE_SOURCE_DIR}/src/fist/python)
 
@@ -173,14 +174,15 @@ if(FIST_BUILD_PYTHON)
     # The Python tests (pytest), beside the bindings they test.
     add_test(NAME python_module
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${FIST_PYTHON_DIR})
-    # Data-parallel training, several `fist` processes on loopback.
-    add_test(NAME data_parallel_training
+    # Training in processes: data-parallel runs of several `fist` processes on loopback, and
+    # checkpoints under a full disk.
+    add_test(NAME training_processes
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/training)
     # `fist reproduce --jobs`, seeds in worker processes.
     add_test(NAME reproduce_jobs
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/experiments)
     # COST: the longest tests start first, so that they do not finish a parallel run alone.
-    set_tests_properties(python_module data_parallel_training reproduce_jobs PROPERTIES TIMEOUT 600 COST 1000
+    set_tests_properties(python_module training_processes reproduce_jobs PROPERTIES TIMEOUT 600 COST 1000
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;FIST_EXECUTABLE=$<TARGET_FILE:fist>;FIST_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   endif()
 endif()

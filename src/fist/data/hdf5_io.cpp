@@ -2,8 +2,11 @@
 
 #include <hdf5.h>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -227,6 +230,50 @@ void read_enum_values(hid_t dataset, hid_t file_type, NumericArray& out, const s
   }
 }
 
+// This machine's physical memory in bytes (0 when unknown).
+uint64_t physical_memory_bytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page) : 0;
+}
+
+std::string gib_text(double bytes) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.3g GiB", bytes / (1024.0 * 1024.0 * 1024.0));
+  return text;
+}
+
+// The number of elements `shape` claims, checked before anything is allocated for them: the
+// product must not overflow, the values (read as float64) must fit in this machine's memory, and a
+// dataset stored without filters must hold every element it claims (a header can claim any shape;
+// believing it would end in bad_alloc, or in a wrapped-around count).
+size_t checked_element_count(hid_t dataset, const std::vector<hsize_t>& shape, size_t type_size,
+                             const std::string& path, const std::string& key) {
+  uint64_t count = 1;
+  for (const hsize_t d : shape) {
+    if (d != 0 && count > std::numeric_limits<uint64_t>::max() / sizeof(double) / d)
+      fail_key(path, key, "claims shape " + shape_text(shape) + ", more values than can be addressed (a corrupt header?)");
+    count *= d;
+  }
+  const double bytes = static_cast<double>(count) * sizeof(double);
+  const uint64_t memory = physical_memory_bytes();
+  if (memory > 0 && bytes > static_cast<double>(memory))
+    fail_key(path, key, "claims shape " + shape_text(shape) + ": " + std::to_string(count) + " values, " +
+                            gib_text(bytes) + " as float64, more than this machine's memory (" +
+                            gib_text(static_cast<double>(memory)) + ")");
+  Handle plist(H5Dget_create_plist(dataset), H5Pclose);
+  if (count > 0 && plist.valid() && H5Pget_nfilters(plist.get()) == 0 && H5Pget_external_count(plist.get()) == 0 &&
+      H5Pget_layout(plist.get()) != H5D_VIRTUAL) {
+    const hsize_t stored = H5Dget_storage_size(dataset);
+    const double needed = static_cast<double>(count) * static_cast<double>(type_size);
+    if (static_cast<double>(stored) < needed)
+      fail_key(path, key, "claims shape " + shape_text(shape) + " (" + std::to_string(count) + " values of " +
+                              std::to_string(type_size) + " bytes) but the file stores " + std::to_string(stored) +
+                              " bytes of it (a truncated or corrupt file?)");
+  }
+  H5Eclear2(H5E_DEFAULT);
+  return static_cast<size_t>(count);
+}
+
 // Reads dataset `name` of group `parent` as doubles; `key` is its full path for messages.
 NumericArray read_numeric(hid_t parent, const std::string& name, const std::string& path, const std::string& key) {
   Handle dataset(H5Dopen2(parent, name.c_str(), H5P_DEFAULT), H5Dclose);
@@ -246,9 +293,8 @@ NumericArray read_numeric(hid_t parent, const std::string& name, const std::stri
   if (rank < 0) fail_key(path, key, "has an unreadable shape (" + hdf5_reason() + ")");
   out.shape.resize(static_cast<size_t>(rank));
   if (rank > 0) H5Sget_simple_extent_dims(space.get(), out.shape.data(), nullptr);
-  size_t count = 1;
-  for (hsize_t d : out.shape) count *= static_cast<size_t>(d);
-  out.values.resize(count);
+  out.values.resize(checked_element_count(dataset.get(), out.shape, out.type_size, path, key));
+  const size_t count = out.values.size();
 
   if (out.type_class == H5T_ENUM) {
     read_enum_values(dataset.get(), type.get(), out, path, key);

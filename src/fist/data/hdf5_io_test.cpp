@@ -86,6 +86,21 @@ class FixtureWriter {
     H5Tclose(t);
   }
 
+  // A float64 dataset whose header claims `dims` but whose data were never written (HDF5 allocates
+  // storage late), chunked `chunk` when given, with gzip when `gzip`: what a corrupt or hostile
+  // header looks like to a reader.
+  void claimed(const std::string& key, std::vector<hsize_t> dims, std::vector<hsize_t> chunk = {}, bool gzip = false) {
+    hid_t space = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    if (!chunk.empty()) H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+    if (gzip) H5Pset_deflate(dcpl, 4);
+    hid_t ds = H5Dcreate2(file_, key.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    if (ds < 0) throw std::runtime_error("fixture: cannot create " + key);
+    H5Dclose(ds);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+  }
+
  private:
   static hid_t intermediate_groups() {
     hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
@@ -627,6 +642,37 @@ TEST(Hdf5Errors, ObservationsGroupIsADictSpace) {
                      [](FixtureWriter& w) { w.float32("observations/position", {2, 2}, {0, 0, 0, 0}); });
   expect_error([&] { read_d4rl(path); }, {path, "'observations'", "group"});
   expect_error([&] { read_dataset(path); }, {path, "'observations'", "group"});
+}
+
+// A header may claim any shape: the reader refuses one it cannot hold before allocating for it,
+// naming the file and the key, instead of ending in bad_alloc.
+TEST(Hdf5Errors, AHeaderClaimingMoreThanMemoryHoldsIsRefusedByName) {
+  TempDir dir;
+  const std::string path = dir.file("huge.hdf5");
+  const hsize_t rows = hsize_t{1} << 40;
+  write_d4rl_fixture(path, 3, "observations", [&](FixtureWriter& w) { w.claimed("observations", {rows, 4}, {1024, 4}, true); });
+  expect_error([&] { read_dataset(path); },
+               {path, "key 'observations'", "(1099511627776, 4)", "more than this machine's memory"});
+}
+
+TEST(Hdf5Errors, AShapeWhoseElementCountOverflowsIsRefusedByName) {
+  TempDir dir;
+  const std::string path = dir.file("overflow.hdf5");
+  const hsize_t huge = hsize_t{1} << 40;
+  write_d4rl_fixture(path, 3, "actions", [&](FixtureWriter& w) { w.claimed("actions", {huge, huge}, {1, 1}, true); });
+  expect_error([&] { read_dataset(path); }, {path, "key 'actions'", "more values than can be addressed"});
+}
+
+TEST(Hdf5Errors, AnUncompressedDatasetStoringLessThanItClaimsIsRefusedByName) {
+  TempDir dir;
+  const std::string path = dir.file("truncated.hdf5");
+  write_d4rl_fixture(path, 3, "observations", [&](FixtureWriter& w) { w.claimed("observations", {3, 2}); });
+  expect_error([&] { read_dataset(path); },
+               {path, "key 'observations'", "(3, 2)", "the file stores 0 bytes of it"});
+  // The same file with its data written reads.
+  const std::string whole = dir.file("whole.hdf5");
+  write_d4rl_fixture(whole, 3);
+  EXPECT_EQ(read_dataset(whole).size(), 3);
 }
 
 }  // namespace

@@ -58,15 +58,42 @@ Rng::State rng_from_words(const torch::Tensor& t, const std::string& path) {
   return s;
 }
 
+// The first line of a libtorch message, without the C++ backtrace it carries.
+std::string first_line(const std::exception& e) {
+  const auto* c10_error = dynamic_cast<const c10::Error*>(&e);
+  std::string text = c10_error ? c10_error->what_without_backtrace() : e.what();
+  const auto end = text.find('\n');
+  return end == std::string::npos ? text : text.substr(0, end);
+}
+
 torch::serialize::InputArchive open_archive(const std::string& path, const std::string& what) {
-  if (!fs::exists(path)) throw Error(path + ": no such " + what);
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (!fs::exists(status)) throw Error(path + ": no such " + what);
+  if (fs::is_directory(status)) {
+    const fs::path inside = fs::path(path) / (what == "checkpoint" ? "checkpoint.pt" : "model.pt");
+    throw Error(path + ": is a directory, not a " + what +
+                (fs::exists(inside) ? " (the " + what + " in it is " + inside.string() + ")" : std::string()));
+  }
+  if (!fs::is_regular_file(status)) throw Error(path + ": is not a regular file, not a " + what);
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(path);
   } catch (const std::exception& e) {
-    throw Error(path + ": cannot read " + what + ": " + e.what());
+    throw Error(path + ": cannot read " + what + " (not a file written by fist?): " + first_line(e));
   }
   return archive;
+}
+
+// The archive's bytes, made in memory: libtorch's file writer throws from its destructor when a
+// write fails (a full disk ends the process), so the file is written by checked writes instead.
+std::string archive_bytes(torch::serialize::OutputArchive& archive) {
+  std::string bytes;
+  archive.save_to([&bytes](const void* data, size_t size) {
+    bytes.append(static_cast<const char*>(data), size);
+    return size;
+  });
+  return bytes;
 }
 
 std::string read_string(torch::serialize::InputArchive& archive, const std::string& key, const std::string& path) {
@@ -92,7 +119,7 @@ void save_checkpoint(const std::string& path, const torch::nn::Module& model,
   archive.write("torch_rng", state.torch_rng);
   archive.write("extra", c10::IValue(state.extra_json));
   archive.write("kind", c10::IValue(std::string("fist_checkpoint")));
-  write_atomically(path, [&](const std::string& tmp) { archive.save_to(tmp); });
+  write_bytes_atomically(path, archive_bytes(archive));
 }
 
 TrainerState load_checkpoint(const std::string& path, torch::nn::Module& model, torch::optim::Optimizer& optimizer) {
@@ -114,7 +141,7 @@ TrainerState load_checkpoint(const std::string& path, torch::nn::Module& model, 
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {
-    throw Error(path + ": checkpoint does not match this model and optimiser: " + e.what());
+    throw Error(path + ": checkpoint does not match this model and optimiser: " + first_line(e));
   }
   state.extra_json = read_string(archive, "extra", path);
   return state;
@@ -130,7 +157,7 @@ void save_model_file(const std::string& path, const std::string& kind, const std
   archive.write("config", c10::IValue(config_json));
   archive.write("info", c10::IValue(info_json));
   archive.write("model", weights);
-  write_atomically(path, [&](const std::string& tmp) { archive.save_to(tmp); });
+  write_bytes_atomically(path, archive_bytes(archive));
 }
 
 ModelFile open_model_file(const std::string& path, const std::string& expected_kind) {
@@ -144,7 +171,7 @@ ModelFile open_model_file(const std::string& path, const std::string& expected_k
   try {
     archive.read("model", file.weights);
   } catch (const std::exception& e) {
-    throw Error(path + ": no weights in model file: " + e.what());
+    throw Error(path + ": no weights in model file: " + first_line(e));
   }
   return file;
 }
@@ -153,7 +180,7 @@ void load_model_weights(ModelFile& file, const std::string& path, torch::nn::Mod
   try {
     model.load(file.weights);
   } catch (const std::exception& e) {
-    throw Error(path + ": weights do not match the model config stored with them: " + e.what());
+    throw Error(path + ": weights do not match the model config stored with them: " + first_line(e));
   }
 }
 
