@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-torch = pytest.importorskip("torch")
+import torch  # Debian's python3-torch, which scripts/install-deps.sh installs
 
 import fist
 from conftest import SOURCE_DIR

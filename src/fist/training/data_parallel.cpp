@@ -1,11 +1,20 @@
 #include "fist/training/data_parallel.h"
 
+#include <torch/csrc/distributed/c10d/FileStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
 #include <mutex>
 #include <thread>
 
@@ -46,6 +55,43 @@ int64_t integer_variable(const char* name, int64_t min, int64_t max) {
 
 DataParallel* group_of(int64_t handle) { return reinterpret_cast<DataParallel*>(handle); }
 
+bool is_loopback(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+// This user's private folder for rendezvous files: $XDG_RUNTIME_DIR/fist, else /tmp/fist-<uid>;
+// made 0700, and refused unless it is a real directory of this user that no one else can enter
+// (another user's folder or link there could read or plant the rendezvous).
+std::string private_rendezvous_dir() {
+  const std::string runtime = variable("XDG_RUNTIME_DIR");
+  const std::string dir = !runtime.empty() ? runtime + "/fist" : "/tmp/fist-" + std::to_string(::geteuid());
+  if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST)
+    throw Error("data-parallel training: cannot create the rendezvous folder " + dir + ": " + std::strerror(errno));
+  struct stat st {};
+  if (::lstat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || st.st_uid != ::geteuid() || (st.st_mode & 077) != 0)
+    throw Error("data-parallel training: the rendezvous folder " + dir +
+                " must be a directory of this user that only it can open (mode 0700), and it is not");
+  return dir;
+}
+
+// Holds a shared lock on the rendezvous file's lock for the process's part in the run. The first
+// process to come takes it exclusively first: with nobody else holding it, no live run uses the
+// rendezvous file, and one that a killed run left behind is removed (it would hold that run's
+// addresses). The kernel drops the lock when the process ends, however it ends.
+int join_rendezvous_file(const std::string& store_path) {
+  const std::string lock_path = store_path + ".lock";
+  const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+  if (fd < 0) throw Error("data-parallel training: cannot open " + lock_path + ": " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) std::remove(store_path.c_str());
+  while (::flock(fd, LOCK_SH) != 0) {
+    if (errno == EINTR) continue;
+    const int e = errno;
+    ::close(fd);
+    throw Error("data-parallel training: cannot lock " + lock_path + ": " + std::strerror(e));
+  }
+  return fd;
+}
+
 // y = sum over processes of x; the gradient of x is the sum over processes of y's gradients
 // (every process's loss reads y).
 struct AllReduceSum : public torch::autograd::Function<AllReduceSum> {
@@ -64,8 +110,14 @@ struct AllGatherRows : public torch::autograd::Function<AllGatherRows> {
 }  // namespace
 
 struct DataParallel::Group {
-  c10::intrusive_ptr<c10d::TCPStore> store;
+  int rendezvous_lock = -1;  // one host: the shared lock on the rendezvous file (join_rendezvous_file)
+  c10::intrusive_ptr<c10d::Store> store;
   c10::intrusive_ptr<c10d::ProcessGroupGloo> gloo;
+  ~Group() {
+    gloo.reset();
+    store.reset();
+    if (rendezvous_lock >= 0) ::close(rendezvous_lock);
+  }
 };
 
 DataParallelSettings data_parallel_settings_from_environment() {
@@ -97,25 +149,41 @@ DataParallelSettings data_parallel_settings_from_environment() {
 
 DataParallel::DataParallel(const DataParallelSettings& settings) : settings_(settings), group_(std::make_unique<Group>()) {
   const auto timeout = std::chrono::milliseconds(static_cast<int64_t>(settings.timeout_seconds * 1000));
-  const std::string where = settings.master_addr + ":" + std::to_string(settings.master_port);
   const std::string who = "rank " + std::to_string(settings.rank) + " of " + std::to_string(settings.world_size);
+  // The processes may start minutes apart (a scheduler, a slow disk): the rendezvous waits longer
+  // than a collective does.
+  const auto rendezvous_timeout = std::max(timeout, std::chrono::milliseconds(300000));
+  // On one host (MASTER_ADDR a loopback address) the processes meet in a file of a private folder
+  // and open no port another host could reach: libtorch's TCP store listens on every interface
+  // and cannot be bound to one. Across hosts the TCP store serves on MASTER_PORT of rank 0's host,
+  // unauthenticated, as PyTorch's own: keep it inside a private network.
+  const bool loopback = is_loopback(settings.master_addr);
+  std::string where = settings.master_addr + ":" + std::to_string(settings.master_port);
   try {
-    c10d::TCPStoreOptions options;
-    options.port = static_cast<uint16_t>(settings.master_port);
-    options.isServer = settings.rank == 0;
-    options.numWorkers = settings.world_size;
-    options.waitWorkers = true;
-    // The processes may start minutes apart (a scheduler, a slow disk): the rendezvous waits
-    // longer than a collective does.
-    options.timeout = std::max(timeout, std::chrono::milliseconds(300000));
-    group_->store = c10::make_intrusive<c10d::TCPStore>(settings.master_addr, options);
+    if (loopback) {
+      const std::string path = private_rendezvous_dir() + "/rendezvous-" + std::to_string(settings.master_port);
+      where = path;
+      group_->rendezvous_lock = join_rendezvous_file(path);
+      group_->store = c10::make_intrusive<c10d::FileStore>(path, settings.world_size);
+      group_->store->setTimeout(rendezvous_timeout);
+    } else {
+      c10d::TCPStoreOptions options;
+      options.port = static_cast<uint16_t>(settings.master_port);
+      options.isServer = settings.rank == 0;
+      options.numWorkers = settings.world_size;
+      options.waitWorkers = true;
+      options.timeout = rendezvous_timeout;
+      group_->store = c10::make_intrusive<c10d::TCPStore>(settings.master_addr, options);
+    }
+  } catch (const Error&) {
+    throw;
   } catch (const std::exception& e) {
     throw Error("data-parallel training (" + who + "): rendezvous at " + where + " failed: " + e.what());
   }
+  rendezvous_ = where;
   try {
     auto options = c10d::ProcessGroupGloo::Options::create(timeout);
     const std::string interface = variable("GLOO_SOCKET_IFNAME");
-    const bool loopback = settings.master_addr == "127.0.0.1" || settings.master_addr == "localhost";
     if (!interface.empty())
       options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(interface));
     else if (loopback)
@@ -167,8 +235,7 @@ void DataParallel::fail(const char* what, const std::string& reason) {
     if (!gone.empty()) gone = (gone.find(',') == std::string::npos ? "rank " : "ranks ") + gone;
   } catch (const std::exception&) {
     gone = "rank 0";
-    note = ", and with it the rendezvous store it serves at " + settings_.master_addr + ":" +
-           std::to_string(settings_.master_port);
+    note = ", and with it the rendezvous store it serves at " + rendezvous_;
   }
   if (gone.empty()) gone = "a rank";
   throw Error("data-parallel training: " + gone + " of " + std::to_string(world) + " stopped answering during " + what +

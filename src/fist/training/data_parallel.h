@@ -24,7 +24,9 @@ namespace fist {
 
 class DataParallel final : public CrossProcess {
  public:
-  // Rendezvous with the other processes (rank 0 serves the store at master_addr:master_port).
+  // Rendezvous with the other processes: on one host (master_addr a loopback address) in a file of
+  // a private folder, with no port open to other hosts; else at the TCP store rank 0 serves on
+  // master_port (every interface, unauthenticated, as PyTorch's).
   explicit DataParallel(const DataParallelSettings& settings);
   ~DataParallel() override;
 
@@ -59,6 +61,7 @@ class DataParallel final : public CrossProcess {
   [[noreturn]] void fail(const char* what, const std::string& reason);
   struct Group;
   DataParallelSettings settings_;
+  std::string rendezvous_;  // where the processes met: host:port, or the file on one host
   std::unique_ptr<Group> group_;
 };
 

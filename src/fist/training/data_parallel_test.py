@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-torch = pytest.importorskip("torch")
+import torch  # Debian's python3-torch, which scripts/install-deps.sh installs
 
 FIST = os.environ.get("FIST_EXECUTABLE", "")
 
@@ -30,6 +30,7 @@ def start_ranks(args, world=2, extra_env=None):
                    MASTER_ADDR="127.0.0.1", MASTER_PORT=str(port), **(extra_env or {}))
         procs.append(subprocess.Popen([FIST, *map(str, args)], env=env, stdout=subprocess.PIPE,
                                       stderr=subprocess.PIPE, text=True))
+        procs[-1].master_port = port
     return procs
 
 
@@ -121,6 +122,53 @@ def test_a_killed_rank_stops_the_other_naming_it_and_the_run_resumes(tmp_path, d
     finish(start_ranks(args))
     finish(start_ranks(args[:-1] + [tmp_path / "whole"]))
     assert_close(weights(tmp_path / "run" / "model.pt"), weights(tmp_path / "whole" / "model.pt"), 0.0)
+
+
+def listening_addresses(pid):
+    """The local (address, port) of every TCP socket process `pid` listens on, from /proc."""
+    inodes = set()
+    for fd in pathlib.Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = []
+    for table in ("tcp", "tcp6"):
+        for line in pathlib.Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A" and fields[9] in inodes:  # 0A: LISTEN
+                address, port = fields[1].split(":")
+                found.append((address, int(port, 16)))
+    return found
+
+
+LOOPBACK = {"0100007F",  # 127.0.0.1 (little-endian hex, as /proc/net/tcp writes it)
+            "00000000000000000000000001000000",  # ::1
+            "0000000000000000FFFF00000100007F"}  # ::ffff:127.0.0.1
+
+
+def test_a_one_host_run_listens_on_loopback_only(tmp_path, data):
+    procs = start_ranks(["train", "skills", "--data", data, "--steps", 300, "--batch", 64, "--checkpoint-every", 1000,
+                         "--quiet", "--out", tmp_path / "run"])
+    # Every socket either rank listens on, read every few milliseconds while both run (before this
+    # was mended, rank 0's TCP store listened on every interface for the whole run).
+    seen, polls = [], 0
+    while all(p.poll() is None for p in procs):
+        try:
+            for p in procs:
+                seen += [(p.pid, *a) for a in listening_addresses(p.pid)]
+            polls += 1
+        except (FileNotFoundError, ProcessLookupError):
+            pass
+        time.sleep(0.005)
+    finish(procs)
+    assert polls >= 20, f"the run ended after {polls} looks at its sockets; too short to tell"
+    outside = [s for s in seen if s[1] not in LOOPBACK]
+    assert not outside, f"sockets reachable from other hosts: {outside}"
+    assert all(s[2] != procs[0].master_port for s in seen), "the rendezvous listens on MASTER_PORT"
+    assert (tmp_path / "run" / "model.pt").is_file()
 
 
 def test_a_slurm_steps_variables_stand_in_for_rank_and_world_size(tmp_path, data):
