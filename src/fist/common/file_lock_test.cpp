@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <sstream>
+#include <string>
 #include <thread>
 
 #include "fist/common/test_support.h"
@@ -16,11 +18,7 @@
 namespace fist {
 namespace {
 
-std::string temp_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("fist_file_lock_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
+std::string temp_path(const std::string& name) { return test_path(name); }
 
 // Another process locking `path` with util-linux's flock(1): a child of this one must exec, or it
 // would share (and keep) this process's own lock.
@@ -53,12 +51,33 @@ TEST(FileLock, KeepsOtherProcessesOutWhileHeld) {
   EXPECT_TRUE(another_process_can_lock(path));
 }
 
+// Whether process `pid` is blocked waiting for a lock: the kernel lists such a waiter in
+// /proc/locks as "N: -> FLOCK ADVISORY WRITE <pid> ...".
+bool waits_for_a_lock(pid_t pid) {
+  std::ifstream locks("/proc/locks");
+  std::string line;
+  while (std::getline(locks, line)) {
+    std::istringstream fields(line);
+    std::string index, arrow, kind, mode, access, owner;
+    fields >> index >> arrow >> kind >> mode >> access >> owner;
+    if (arrow == "->" && owner == std::to_string(pid)) return true;
+  }
+  return false;
+}
+
 TEST(FileLock, AnotherProcessWaitsUntilItIsReleased) {
   const std::string path = temp_path("wait.lock");
   std::optional<FileLock> lock(std::in_place, path);
   const pid_t child = start_flock(path, true);
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  // The other process is seen blocked on the lock (not merely slow to start: on a loaded machine a
+  // fixed sleep cannot tell the two apart), and it has not gone past it.
+  bool waiting = false;
+  for (int i = 0; i < 2000 && !waiting; ++i) {
+    waiting = waits_for_a_lock(child);
+    if (!waiting) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   int status = 0;
+  EXPECT_TRUE(waiting) << "the other process never waited for the held lock";
   EXPECT_EQ(::waitpid(child, &status, WNOHANG), 0) << "the other process took a held lock";
   lock.reset();
   EXPECT_EQ(exit_status(child), 0);

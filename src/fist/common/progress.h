@@ -25,6 +25,7 @@ class Progress {
   // Prints the final line (rate over the whole run).
   void finish(const std::string& extra = "");
   double elapsed_seconds() const;
+  bool enabled() const { return enabled_; }  // false: prints nothing (--quiet)
 
  private:
   void maybe_print(const std::string& extra, bool force);

@@ -76,7 +76,7 @@ ShardRun generate_shards(const ShardPlan& plan, const ShardMaker& make) {
     }
   };
   {
-    Progress progress(plan.label, total_units, plan.unit);
+    Progress progress(plan.label, total_units, plan.unit, plan.progress);
     std::vector<std::thread> threads;
     const int n = std::min<int>(plan.workers, static_cast<int>(std::max<size_t>(missing.size(), 1)));
     for (int i = 0; i < n; ++i) threads.emplace_back(work);

@@ -20,6 +20,7 @@ struct ShardPlan {
   std::string label = "data";      // names the data in progress lines and errors
   std::string unit = "episodes";   // what `count` counts, for the progress line
   std::vector<int64_t> units;      // per shard, how many `count` calls it makes (the progress line's total)
+  bool progress = true;            // the progress line on stderr
 };
 
 struct ShardRun {

@@ -64,3 +64,19 @@ def test_a_worker_seed_outside_the_run_is_an_error(tmp_path):
     done = reproduce(tmp_path, "--worker-seeds", "7", "--worker-result", str(tmp_path / "w.json"))
     assert done.returncode != 0
     assert "worker seed 7 is not one of the run's seeds (0,1,2)" in done.stderr
+
+
+def test_two_commands_on_one_work_directory_keep_every_methods_results(tmp_path):
+    # Two users (or two shells) run different methods into one work directory at once, each with
+    # its own worker: the shared stages are trained once and result.json ends with both methods.
+    base = [FIST, "reproduce", "pointmaze", "--region", "left", "--budget", "smoke", "--seeds", "2", "--jobs", "2",
+            "--quiet", "--work-dir", str(tmp_path)]
+    runs = [subprocess.Popen(base + ["--methods", m], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            for m in ("fist", "bc")]
+    for run in runs:
+        _, err = run.communicate(timeout=600)
+        assert run.returncode == 0, err
+    result = json.loads((results_of(tmp_path) / "result.json").read_text())
+    assert sorted(result["methods"]) == ["bc", "fist"]
+    for name in ("fist", "bc"):
+        assert [s["seed"] for s in result["methods"][name]["seeds"]] == [0, 1]

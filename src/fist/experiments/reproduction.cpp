@@ -22,7 +22,9 @@
 
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
+#include "fist/common/file_lock.h"
 #include "fist/common/progress.h"
+#include "fist/evaluation/policy_fit.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/experiments/stage_cache.h"
 #include "fist/training/checkpoint.h"
@@ -335,6 +337,8 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
   if (!o.demos_file.empty()) {
     user_demos = read_dataset(o.demos_file);
     task.check_demos(user_demos, o.demos_file);
+    check_sizes_fit("--demos " + o.demos_file, user_demos.observation_dim(), user_demos.action_dim(),
+                    *task.scene(o.variant).environment(), task.title() + " " + o.variant);
     demos_key = nlohmann::json{{"file", o.demos_file}, {"content", user_demos_hash}}.dump();
   }
   const auto as_json = [](const std::string& key) {
@@ -479,6 +483,9 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
   // (merged afresh each time, so a method this run redoes replaces its earlier entry).
   const std::string result_path = out_dir + "/result.json";
   auto write_result = [&] {
+    // Another command on this work directory may merge its methods at the same time: one at a
+    // time, so that neither writes over the other's.
+    const FileLock lock(result_path + ".lock", "waiting for another process writing " + result_path);
     VariantResult merged = result;
     merge_earlier_methods(task, order, result_path, merged);
     merged.wall_seconds = seconds_since(t_start);

@@ -162,6 +162,7 @@ AntMazeDataSummary generate_antmaze_dataset(const MazeLayout& layout, const std:
   plan.workers = config.workers;
   plan.gzip = config.gzip;
   plan.label = "AntMaze data";
+  plan.progress = config.progress;
   const ShardRun run = generate_shards(plan, [&](size_t s, const std::function<void()>& count) {
     const int64_t first = static_cast<int64_t>(s) * config.episodes_per_shard;
     const int64_t episodes = std::min(config.episodes_per_shard, config.episodes - first);

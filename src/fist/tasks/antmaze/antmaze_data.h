@@ -42,6 +42,7 @@ struct AntMazeDataConfig {
   uint64_t seed = 0;
   int workers = 1;
   bool gzip = false;
+  bool progress = true;  // the progress line on stderr
   AntMazeEpisodeConfig episode;
 };
 

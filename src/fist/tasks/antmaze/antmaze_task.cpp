@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/common/error.h"
+#include "fist/common/file_lock.h"
 #include "fist/common/progress.h"
 #include "fist/common/rng.h"
 #include "fist/agents/target_fed_policy.h"
@@ -90,6 +91,8 @@ class AntControllerPolicy final : public BatchPolicy {
   AntControllerPolicy(const MazeLayout& layout, std::array<double, 2> target, int64_t max_batch)
       : navigator_(layout), target_(target), max_batch_(max_batch) {}
   int64_t max_batch() const override { return max_batch_; }
+  int64_t observation_size() const override { return AntMaze::kQpos + AntMaze::kQvel; }
+  int64_t action_size() const override { return AntMaze::kActions; }
   void reset(int64_t, uint64_t) override {}
   void act_batch(int64_t n, const double* obs, double* actions) override {
     for (int64_t b = 0; b < n; ++b)
@@ -220,9 +223,15 @@ class AntMazeTask final : public Task {
                         const std::string& shared_dir) const override {
     const std::string dir = keyed_dir(shared_dir + "/antmaze_data", dataset_settings(variant, budget, seed));
     {
+      // Threads of this process, and other processes on this work directory (other variants' runs,
+      // --jobs workers), make the shared data once.
       std::lock_guard<std::mutex> lock(data_mutex_);
-      if (!std::filesystem::exists(dir + "/summary.json"))
-        generate_antmaze_dataset(find(variant).data_layout, dir, dataset_config(budget, seed));
+      const FileLock file_lock(dir + ".lock", "waiting for another process making the AntMaze data in " + dir);
+      if (!std::filesystem::exists(dir + "/summary.json")) {
+        AntMazeDataConfig c = dataset_config(budget, seed);
+        c.progress = !progress || progress->enabled();
+        generate_antmaze_dataset(find(variant).data_layout, dir, c);
+      }
     }
     Dataset data = read_dataset(dir + "/antmaze_data.h5");
     if (progress) progress->update(data.size());

@@ -70,6 +70,7 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
   plan.workers = config.workers;
   plan.gzip = config.gzip;
   plan.label = "Kitchen data";
+  plan.progress = config.progress;
   plan.units.assign(combinations.size(), config.episodes_per_combination);
   const ShardRun run = generate_shards(plan, [&](size_t c, const std::function<void()>& count) {
     KitchenEpisodeConfig counted = episode_config;

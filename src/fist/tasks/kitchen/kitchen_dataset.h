@@ -17,6 +17,7 @@ struct KitchenDatasetConfig {
   uint64_t seed = 0;
   int workers = 1;
   bool gzip = false;
+  bool progress = true;  // the progress line on stderr
   KitchenEpisodeConfig episode;
 };
 

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/common/error.h"
+#include "fist/common/file_lock.h"
 #include "fist/common/progress.h"
 #include "fist/common/rng.h"
 #include "fist/data/hdf5_io.h"
@@ -81,6 +82,15 @@ class KitchenPipelineTask final : public Task {
     return v;
   }
   void check_variant(const std::string& variant) const override { task_index(variant); }
+  // task1 .. task4, or what `fist kitchen expert --task` takes: 1 .. 4 or the task's name.
+  std::string variant_named(const std::string& name) const override {
+    const auto& paper = kitchen_paper_tasks();
+    for (size_t t = 0; t < paper.size(); ++t)
+      if (name == "task" + std::to_string(t + 1)) return name;
+    for (size_t t = 0; t < paper.size(); ++t)
+      if (&kitchen_paper_task(name) == &paper[t]) return "task" + std::to_string(t + 1);
+    return name;  // not reached: kitchen_paper_task throws naming the known tasks
+  }
 
   Budget budget(const std::string& name) const override {
     Budget b;
@@ -158,8 +168,15 @@ class KitchenPipelineTask final : public Task {
     const std::string dir = keyed_dir(shared_dir + "/kitchen_data", settings);
     {
       // The directory is named by the settings; summary.json is written last (atomically).
+      // Threads of this process, and other processes on this work directory (other tasks' runs,
+      // --jobs workers), make the shared data once.
       std::lock_guard<std::mutex> lock(data_mutex_);
-      if (!std::filesystem::exists(dir + "/summary.json")) generate_kitchen_dataset(dir, dataset_config(budget, seed));
+      const FileLock file_lock(dir + ".lock", "waiting for another process making the Kitchen data in " + dir);
+      if (!std::filesystem::exists(dir + "/summary.json")) {
+        KitchenDatasetConfig c = dataset_config(budget, seed);
+        c.progress = !progress || progress->enabled();
+        generate_kitchen_dataset(dir, c);
+      }
     }
     Dataset data = read_dataset(dir + "/pretrain/task" + std::to_string(t + 1) + ".h5");
     if (progress) progress->update(data.size());
