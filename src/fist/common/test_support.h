@@ -2,14 +2,49 @@
 // Helpers for the tests (include from *_test.cpp files only: it needs GoogleTest).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <exception>
+#include <filesystem>
 #include <initializer_list>
 #include <string>
+#include <system_error>
 #include <utility>
 
 #include "fist/common/error.h"
 
 namespace fist {
+
+// This process's folder for test files, <temp>/fist-test-<pid>: two test runs on one machine (or
+// the processes of one ctest -j run) never share a path, and the folder is removed when the
+// process exits.
+inline const std::filesystem::path& test_root() {
+  struct Root {
+    std::filesystem::path path = std::filesystem::path(testing::TempDir()) / ("fist-test-" + std::to_string(::getpid()));
+    ~Root() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  };
+  static const Root root;
+  return root.path;
+}
+
+// A path for a test's file or folder `name` in test_root(), nothing there yet (removed if present).
+inline std::string test_path(const std::string& name) {
+  const std::filesystem::path path = test_root() / name;
+  std::error_code ec;
+  std::filesystem::remove_all(path, ec);
+  std::filesystem::create_directories(path.parent_path(), ec);
+  return path.string();
+}
+
+// An empty folder `name` in test_root().
+inline std::string test_dir(const std::string& name) {
+  const std::string path = test_path(name);
+  std::filesystem::create_directories(path);
+  return path;
+}
 
 // Expects `f()` to throw fist::Error whose message contains every one of `parts` (the file, key
 // or value at fault and what was expected). Fails, at the caller's line and showing the actual

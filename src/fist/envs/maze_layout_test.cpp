@@ -82,7 +82,7 @@ TEST(MazeLayout, DisconnectedFreeCellsAreRefused) {
 }
 
 TEST(MazeLayout, LoadsUserFilesAndRejectsUnknownNames) {
-  const std::string path = testing::TempDir() + "/my_maze.txt";
+  const std::string path = test_path("my_maze.txt");
   {
     std::ofstream f(path);
     f << "#####\n#OOO#\n#O#O#\n#####\n";

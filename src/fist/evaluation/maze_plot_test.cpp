@@ -1,4 +1,5 @@
 #include "fist/evaluation/maze_plot.h"
+#include "fist/common/test_support.h"
 
 #include <cairo.h>
 #include <gtest/gtest.h>
@@ -19,7 +20,7 @@ TEST(MazePlot, DrawsWallsFloorAndTrajectories) {
   TrajectoryLayer layer{"path", {{{1, 1}, {1, 2}, {1, 3}}}, {1.0, 0.0, 0.0, 1.0}, 6.0, false};
   MazePlotOptions o;
   o.cell_pixels = 40;
-  const std::string path = testing::TempDir() + "/plot_test.png";
+  const std::string path = test_path("plot_test.png");
   render_maze_png(layout, {layer}, o, path);
   cairo_surface_t* s = cairo_image_surface_create_from_png(path.c_str());
   ASSERT_EQ(cairo_surface_status(s), CAIRO_STATUS_SUCCESS);

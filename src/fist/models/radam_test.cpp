@@ -44,14 +44,10 @@ TEST(RAdam, ConstantGradientStepsMatchClosedForm) {
 }
 
 TEST(RAdam, HandComputedFirstRectifiedStep) {
-  // Step 6, b2 = 0.999: rho_inf = 1999, rho_6 = 1999 - 12 * 0.999^6 / (1 - 0.999^6) = 5.99416
-  // (rho_5 = 4.99600 is still below 5), r_6 = sqrt(1.99416 * 3.99416 * 1999 / (1995 * 1997 * 5.99416))
-  // = 0.025821: the first rectified step is small.
-  const double b2 = 0.999;
-  const double rho6 = 1999.0 - 12.0 * std::pow(b2, 6) / (1 - std::pow(b2, 6));
-  EXPECT_NEAR(rho6, 5.994164, 1e-5);
-  const double r6 = std::sqrt((rho6 - 4) * (rho6 - 2) * 1999.0 / (1995.0 * 1997.0 * rho6));
-  EXPECT_NEAR(r6, 0.0258211, 1e-6);
+  // Step 6, b2 = 0.999: rho_inf = 1999, rho_6 = 1999 - 12 * 0.999^6 / (1 - 0.999^6) = 5.9941638
+  // (rho_5 = 4.99600 is still below 5), r_6 = sqrt(1.9941638 * 3.9941638 * 1999 / (1995 * 1997 *
+  // 5.9941638)) = 0.02582111: the first rectified step is small. Worked out by hand, not here.
+  const double r6 = 0.02582111;
   auto p = torch::zeros({1}, torch::dtype(torch::kFloat64).requires_grad(true));
   RAdam optimizer({p}, RAdamOptions(0.1));
   for (int t = 1; t <= 6; ++t) {
@@ -60,7 +56,7 @@ TEST(RAdam, HandComputedFirstRectifiedStep) {
     optimizer.step();
   }
   // Five plain steps of lr * m_hat = 0.1, then 0.1 * r_6 * 1 (eps negligible).
-  EXPECT_NEAR(p.item<double>(), -0.5 - 0.1 * r6, 1e-9);
+  EXPECT_NEAR(p.item<double>(), -0.5 - 0.1 * r6, 1e-9);  // -0.502582111
 }
 
 TEST(RAdam, VaryingGradientMatchesScalarReference) {

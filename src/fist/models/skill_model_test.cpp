@@ -69,7 +69,7 @@ TEST(SkillModel, MazePresetParameterCountsMatchHandCount) {
   const int64_t block = 128 * 128 + 2 * 128;
   const int64_t decoder = (14 * 128 + 128) + 3 * block + (128 * 2 + 2);
   const int64_t inverse = (8 * 128 + 128) + 6 * block + (128 * 20 + 20);
-  EXPECT_EQ(encoder, 137780);
+  EXPECT_EQ(parameter_count(*model->encoder), 137780);  // counted by hand
   EXPECT_EQ(parameter_count(*model->encoder), encoder);
   EXPECT_EQ(parameter_count(*model->decoder), decoder);
   EXPECT_EQ(parameter_count(*model->inverse), inverse);

@@ -41,5 +41,16 @@ def test_any_command_line_runs(capfd):
 
 def test_a_reproduction_from_python(tmp_path):
     fist.reproduce("pointmaze", budget="smoke", methods=["fist"], seeds=1, work_dir=tmp_path, quiet=True)
-    results = json.loads((tmp_path / "smoke" / "left" / "result.json").read_text())
-    assert "fist" in json.dumps(results)
+    left = tmp_path / "smoke" / "left"
+    results = json.loads((left / "result.json").read_text())
+    assert (results["task"], results["variant"], results["budget"]) == ("pointmaze", "left", "smoke")
+    assert list(results["methods"]) == ["fist"]
+    (seed0,) = results["methods"]["fist"]["seeds"]
+    assert seed0["seed"] == 0
+    # Each protocol's summary is that of the episodes its evaluation wrote.
+    for protocol, suffix in (("random", ""), ("replay", "_replay")):
+        episodes = json.loads((left / "fist" / "seed0" / f"eval{suffix}.json").read_text())["episodes"]
+        assert seed0[protocol]["episodes"] == len(episodes) > 0
+        for metric in ("length", "success"):
+            mean = sum(e["metrics"][metric] for e in episodes) / len(episodes)
+            assert seed0[protocol][metric]["mean"] == pytest.approx(mean, abs=1e-9), (protocol, metric)

@@ -34,8 +34,7 @@ TEST(ActionPolicyTrainer, LikelihoodRisesAndTheAgentActsWithTheMean) {
   c.batch_size = 256;
   c.log_every = 10;
   c.progress = false;
-  const std::string dir = testing::TempDir() + "/bc_train";
-  std::filesystem::remove_all(dir);
+  const std::string dir = test_path("bc_train");
   const TrainingResult first = train_action_policy(data, c, dir);
   EXPECT_FALSE(first.from_cache);
   ASSERT_TRUE(first.final_metrics.count("nll"));

@@ -17,9 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("fist_distance_trainer_" + name);
-  fs::remove_all(dir);
-  return dir.string();
+  return test_path("distance_trainer_" + name);
 }
 
 const Dataset& maze_data() {

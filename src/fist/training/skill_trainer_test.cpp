@@ -25,9 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(testing::TempDir()) / ("fist_skill_trainer_" + name);
-  fs::remove_all(dir);
-  return dir.string();
+  return test_path("skill_trainer_" + name);
 }
 
 const Dataset& maze_data() {

@@ -24,9 +24,7 @@ AntMazeEpisodeConfig short_episodes(int rows) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("fist_antmaze_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  return dir;
+  return fs::path(test_path("antmaze_" + name));
 }
 
 }  // namespace

@@ -12,6 +12,8 @@
 #include "fist/experiments/reproduction.h"
 #include "fist/tasks/antmaze/ant_maze.h"
 #include "fist/training/skill_trainer.h"
+#include "fist/common/test_support.h"
+#include "fist/experiments/eval_file_test_support.h"
 
 namespace fist {
 namespace {
@@ -27,16 +29,16 @@ ReproductionOptions smoke_options(const Task& task, const std::string& variant, 
   ReproductionOptions o;
   o.variant = variant;
   o.budget = task.budget("smoke");
-  o.work_dir = testing::TempDir() + "/" + dir_name;
+  o.work_dir = test_path(dir_name);
   o.progress = false;
-  std::filesystem::remove_all(o.work_dir);
   return o;
 }
 
 }  // namespace
 
 // Every stage of the pipeline on the smoke budget: the files are written, the offline data never
-// enters the walled-off region, the demos end at the region's target, and the metrics are in range.
+// enters the walled-off region, the demos end at the region's target, and the summary is that of
+// the episodes recorded: each one's length its steps when it succeeded and the cap when it did not.
 TEST(AntMazeTask, RunsEveryStageEndToEnd) {
   const auto task = make_antmaze_task(tiny_config());
   const ReproductionOptions o = smoke_options(*task, "right", "antmaze_smoke");
@@ -46,14 +48,16 @@ TEST(AntMazeTask, RunsEveryStageEndToEnd) {
   const MethodResult* fist = r.find("fist");
   ASSERT_NE(fist, nullptr);
   EXPECT_EQ(fist->per_seed.front().at(0).episodes, 4);  // 2 random starts x 2 runs
-  const auto& metrics = fist->per_seed.front().at(0).metrics;
-  ASSERT_EQ(metrics.size(), 3u);
-  EXPECT_GT(metrics.at(0).mean, 0.0);
-  EXPECT_LE(metrics.at(0).mean, 100.0);
-  for (size_t k : {1, 2}) {
-    EXPECT_GE(metrics.at(k).mean, 0.0);
-    EXPECT_LE(metrics.at(k).mean, 1.0);
+  const auto recorded = recorded_episodes(r.directory + "/fist/seed0/eval.json");
+  ASSERT_EQ(recorded.size(), 4u);
+  for (const auto& e : recorded) {
+    const double success = e.metrics.at("success");
+    EXPECT_TRUE(success == 0.0 || success == 1.0);
+    EXPECT_TRUE(e.metrics.at("fell") == 0.0 || e.metrics.at("fell") == 1.0);
+    EXPECT_EQ(e.metrics.at("length"), success == 1.0 ? e.steps : o.budget.max_steps);
+    if (success == 0.0) EXPECT_EQ(e.steps, o.budget.max_steps);  // only success ends an episode early
   }
+  expect_summary_of_episodes(fist->per_seed.front().at(0), task->metrics(), recorded, "success");
 
   const MazeLayout blocked = MazeLayout::builtin(maze_region("right").blocked_layout);
   const Dataset data = read_dataset(r.directory + "/data.h5");

@@ -123,7 +123,7 @@ TEST(KitchenData, SummaryListsSubtasksInTheOrderFirstCompleted) {
 TEST(KitchenTimeline, DrawsOneRowPerEpisodeToAPng) {
   const Dataset data = synthetic({{0, {S::Microwave}}, {1, {S::Kettle, S::LightSwitch}}, {2, {}}});
   const auto summaries = summarize_kitchen_episodes(data, "synthetic");
-  const fs::path png = fs::temp_directory_path() / ("fist_kitchen_timeline_" + std::to_string(::getpid()) + ".png");
+  const fs::path png = fs::path(test_path("kitchen_timeline.png"));
   KitchenTimelineOptions o;
   o.title = "three episodes";
   render_kitchen_timeline_png(summaries, o, png.string());
@@ -148,7 +148,7 @@ TEST(KitchenRender, DrawsTheResetAndAnOpenedMicrowaveDifferently) {
   std::copy(Kitchen::kInitQpos.begin(), Kitchen::kInitQpos.end(), closed.qpos.begin());
   opened = closed;
   opened.qpos[22] = -1.0;  // the microwave door
-  const fs::path png = fs::temp_directory_path() / ("fist_kitchen_render_" + std::to_string(::getpid()) + ".png");
+  const fs::path png = fs::path(test_path("kitchen_render.png"));
   KitchenRenderOptions o;
   o.width = 160;
   o.height = 120;
@@ -253,7 +253,7 @@ TEST(KitchenData, StartNoiseMovesOnlyTheArmOfEachEpisodesFirstStateWithinTheNois
 
 TEST(KitchenDataset, AKilledRunKeepsItsShardsAndARerunMakesOnlyTheMissingOnes) {
   KITCHEN_MODEL_OR_SKIP(model);
-  const fs::path dir = fs::temp_directory_path() / ("fist_kitchen_dataset_" + std::to_string(::getpid()));
+  const fs::path dir = fs::path(test_path("kitchen_dataset"));
   fs::remove_all(dir);
   KitchenDatasetConfig c;
   c.episodes_per_combination = 1;

@@ -10,6 +10,7 @@
 
 #include "fist/common/error.h"
 #include "fist/common/test_support.h"
+#include "fist/experiments/eval_file_test_support.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/evaluation/rollout.h"
 #include "fist/experiments/reproduction.h"
@@ -32,9 +33,8 @@ ReproductionOptions smoke_options(const Task& task, const std::string& dir_name)
   ReproductionOptions o;
   o.variant = "task1";
   o.budget = task.budget("smoke");
-  o.work_dir = testing::TempDir() + "/" + dir_name;
+  o.work_dir = test_path(dir_name);
   o.progress = false;
-  std::filesystem::remove_all(o.work_dir);
   return o;
 }
 
@@ -43,6 +43,8 @@ class StillPolicy final : public BatchPolicy {
  public:
   explicit StillPolicy(int64_t max_batch) : max_batch_(max_batch) {}
   int64_t max_batch() const override { return max_batch_; }
+  int64_t observation_size() const override { return Kitchen::kObservationSize; }
+  int64_t action_size() const override { return KitchenModel::kRobotDofs; }
   void reset(int64_t, uint64_t) override {}
   void act_batch(int64_t n, const double*, double* actions) override {
     std::fill(actions, actions + n * KitchenModel::kRobotDofs, 0.0);
@@ -153,9 +155,19 @@ TEST(KitchenTask, RunsTaskOneEndToEnd) {
     EXPECT_EQ(method->per_seed.front().at(0).episodes, 2) << name;  // one start (the reset), 2 runs
     EXPECT_EQ(method->per_seed.front().at(1).starts, 2) << name;    // perturbed: 2 starts, once each
     EXPECT_EQ(method->per_seed.front().at(1).episodes, 2) << name;
-    const double subtasks = method->per_seed.front().at(0).metrics.at(0).mean;
-    EXPECT_GE(subtasks, 0.0) << name;
-    EXPECT_LE(subtasks, 4.0) << name;
+    // Each episode counts whole sub-tasks, at most the task's 4, and ends early only when all are
+    // done; the summary is the mean of the recorded episodes.
+    for (const char* suffix : {"", "_perturbed"}) {
+      const auto episodes =
+          recorded_episodes(r.directory + "/" + name + "/seed0/eval" + std::string(suffix) + ".json");
+      ASSERT_EQ(episodes.size(), 2u) << name << suffix;
+      for (const auto& e : episodes) {
+        const double done = e.metrics.at("subtasks");
+        EXPECT_TRUE(done == std::floor(done) && done >= 0 && done <= 4) << name << suffix << ": " << done;
+        if (e.steps < o.budget.max_steps) EXPECT_EQ(done, 4.0) << name << suffix;
+      }
+      expect_summary_of_episodes(method->per_seed.front().at(suffix[0] ? 1 : 0), task->metrics(), episodes);
+    }
   }
 
   const Dataset data = read_dataset(r.directory + "/data.h5");

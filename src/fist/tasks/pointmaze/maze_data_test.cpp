@@ -79,7 +79,7 @@ TEST(MazeData, GeneratedDatasetRoundTripsBitExactThroughHdf5) {
     config.transitions = 20000;
     config.precision = p;
     const Dataset d = generate_maze_data(MazeLayout::builtin("left-blocked"), config);
-    const std::string path = testing::TempDir() + "/maze_roundtrip.h5";
+    const std::string path = test_path("maze_roundtrip.h5");
     write_d4rl(path, d);
     const Dataset back = read_dataset(path);
     EXPECT_TRUE(back == d);

@@ -7,6 +7,7 @@
 
 #include "fist/experiments/reproduction.h"
 #include "fist/tasks/pointmaze/pointmaze_task.h"
+#include "fist/common/test_support.h"
 
 namespace fist {
 namespace {
@@ -16,6 +17,8 @@ class StandStill final : public BatchPolicy {
  public:
   explicit StandStill(int64_t max_batch) : max_batch_(max_batch) {}
   int64_t max_batch() const override { return max_batch_; }
+  int64_t observation_size() const override { return 4; }
+  int64_t action_size() const override { return 2; }
   void reset(int64_t, uint64_t) override {}
   void act_batch(int64_t n, const double*, double* actions) override { std::fill(actions, actions + 2 * n, 0.0); }
 
@@ -55,10 +58,9 @@ TEST(PointMazeMethods, EveryMethodBeatsStandingStillOnATinyMaze) {
   ReproductionOptions o;
   o.variant = "corner";
   o.budget = tiny_budget();
-  o.work_dir = testing::TempDir() + "/tiny_methods";
+  o.work_dir = test_path("tiny_methods");
   o.progress = false;
   o.methods = parse_method_list(task_method_list(*task), "all");
-  std::filesystem::remove_all(o.work_dir);
   const auto r = reproduce_variant(*task, o);
   ASSERT_EQ(r.methods.size(), task_method_list(*task).size());
 

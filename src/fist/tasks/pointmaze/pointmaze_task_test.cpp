@@ -12,6 +12,8 @@
 #include "fist/common/atomic_file.h"
 #include "fist/experiments/report.h"
 #include "fist/experiments/reproduction.h"
+#include "fist/common/test_support.h"
+#include "fist/experiments/eval_file_test_support.h"
 
 namespace fist {
 namespace {
@@ -26,9 +28,8 @@ ReproductionOptions smoke_options(const Task& task, const std::string& variant, 
   ReproductionOptions o;
   o.variant = variant;
   o.budget = task.budget("smoke");
-  o.work_dir = testing::TempDir() + "/" + dir_name;
+  o.work_dir = test_path(dir_name);
   o.progress = false;
-  std::filesystem::remove_all(o.work_dir);
   return o;
 }
 
@@ -118,8 +119,8 @@ TEST(PointMazeTask, RandomStartsDifferBetweenSeedsAndFromTheDemos) {
   EXPECT_NE(table.find("reference:success,fist:length,fist:success,spirl:length"), std::string::npos) << table;
   const EvaluationSummary& s = r.find("fist")->per_seed.at(1).at(0);
   EXPECT_EQ(s.starts, 6);
-  EXPECT_GE(s.solved_starts, 0);
-  EXPECT_LE(s.solved_starts, 6);
+  expect_summary_of_episodes(s, paper_task().metrics(), recorded_episodes(r.directory + "/fist/seed1/eval.json"),
+                             "success");
   std::filesystem::remove_all(o.work_dir);
 }
 
