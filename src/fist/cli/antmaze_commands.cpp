@@ -59,7 +59,8 @@ int controller_command(const Argv& argv) {
       .option("max-steps", "1000", "steps per pair (0.1 s each)")
       .option("workers", std::to_string(default_workers()), "threads, each running whole pairs")
       .option("json", "", "write the summary and every pair here (JSON)")
-      .flag("list", "print every pair, not only the failed ones");
+      .flag("list", "print every pair, not only the failed ones")
+      .flag("quiet", "no progress line");
   add_navigator_options(args);
   if (!args.parse(argv)) return 0;
   const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
@@ -70,7 +71,7 @@ int controller_command(const Argv& argv) {
   c.max_steps = static_cast<int>(args.integer("max-steps"));
   c.workers = static_cast<int>(args.integer("workers"));
   c.navigator = navigator_config(args);
-  Progress progress("controller", c.pairs, "pairs");
+  Progress progress("controller", c.pairs, "pairs", !args.is_set("quiet"));
   const AntNavigatorTrialSummary s = run_ant_navigator_trials(layout, c, &progress);
   progress.finish();
   for (size_t p = 0; p < s.trials.size(); ++p) {
@@ -103,7 +104,8 @@ int data_command(const Argv& argv) {
       .option("episodes-per-shard", "50", "episodes per shard file")
       .option("workers", std::to_string(default_workers()), "threads, each making whole shards")
       .option("precision", "float32", "float32 (D4RL's) or float64")
-      .flag("gzip", "compress the HDF5 files");
+      .flag("gzip", "compress the HDF5 files")
+      .flag("quiet", "no progress line");
   add_navigator_options(args);
   if (!args.parse(argv)) return 0;
   const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
@@ -113,6 +115,7 @@ int data_command(const Argv& argv) {
   c.seed = args.seed("seed");
   c.workers = static_cast<int>(args.integer("workers"));
   c.gzip = args.is_set("gzip");
+  c.progress = !args.is_set("quiet");
   c.episode.rows = static_cast<int>(args.integer("rows"));
   c.episode.action_noise = args.number("noise");
   c.episode.precision = parse_precision(args.str("precision"));

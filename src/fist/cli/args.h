@@ -14,8 +14,9 @@ class Args {
   // `usage` is the command line shown in help, `summary` one sentence on what it does.
   Args(std::string usage, std::string summary);
 
-  // Declares flags (before parse). `help` says what the value means; `def` is the default.
-  Args& option(const std::string& name, const std::string& def, const std::string& help);
+  // Declares flags (before parse). `help` says what the value means; `def` is the default; `value`
+  // names the value in --help (default: inferred, see value_name).
+  Args& option(const std::string& name, const std::string& def, const std::string& help, const std::string& value = "");
   Args& required(const std::string& name, const std::string& help);
   Args& flag(const std::string& name, const std::string& help);  // boolean, no value
   Args& positional(const std::string& name, const std::string& help);
@@ -39,8 +40,12 @@ class Args {
   struct Spec {
     std::string name, def, help;
     bool is_flag = false, is_required = false, is_positional = false;
+    std::string value;  // the value's name in --help; empty: inferred
   };
   const Spec& spec(const std::string& name) const;
+  // What --help shows for the option's value: the usage line's word for it (--out DIR), else one
+  // its help text or default implies (FILE, MODEL, N, X, LIST, NAME, ...).
+  std::string value_name(const Spec& s) const;
   std::string usage_, summary_;
   std::vector<Spec> specs_;
   std::map<std::string, std::string> values_;

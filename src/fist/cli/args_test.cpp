@@ -158,7 +158,8 @@ TEST(Args, HelpReturnsFalseEvenWithoutTheRequiredFlags) {
 TEST(Args, HelpListsUsageFlagsDefaultsAndRequired) {
   const std::string help = example().help();
   for (const char* part : {"usage: fist example DATA --out DIR [options]", "An example command.", "DATA",
-                           "--out VALUE  (required)", "--steps VALUE  (default: 100)", "--verbose\n", "--help"})
+                           "--out DIR  (required)", "--steps N  (default: 100)",
+                           "--lr X  (default: 0.001)", "--goal X,Y  (default: 1,2)", "--verbose\n", "--help"})
     EXPECT_NE(help.find(part), std::string::npos) << "lacks " << part << " in:\n" << help;
   EXPECT_EQ(help.find("--name VALUE  (default"), std::string::npos);  // an empty default is not shown
 }

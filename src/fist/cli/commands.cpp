@@ -23,11 +23,11 @@ int dispatch(const std::string& prefix, const std::vector<Subcommand>& subcomman
   }
   for (const auto& s : subcommands)
     if (s.name == argv[0]) return s.handler(Argv(argv.begin() + 1, argv.end()));
-  throw Error("unknown command '" + prefix + " " + argv[0] + "' (run '" + prefix + " --help')");
+  throw UsageError("unknown command '" + prefix + " " + argv[0] + "' (run '" + prefix + " --help')");
 }
 
 static int version_command(const Argv&) {
-  std::printf("fist 0.1.0\n");
+  std::printf("fist %s\n", FIST_VERSION);
   return 0;
 }
 
@@ -44,12 +44,16 @@ int run_command(const Argv& args) {
       {"report", "the results page of a reproduction (markdown and a bar chart)", report_command},
       {"version", "print the version", version_command},
   };
+  if (!args.empty() && (args[0] == "--version" || args[0] == "-V")) return version_command(args);
   return dispatch("fist", top, args);
 }
 
 int run(int argc, char** argv) {
   try {
     return run_command(Argv(argv + 1, argv + argc));
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "fist: error: %s\n", e.what());
+    return 2;
   } catch (const Error& e) {
     std::fprintf(stderr, "fist: error: %s\n", e.what());
     return 1;

@@ -82,7 +82,7 @@ int dataset_info_command(const Argv& argv) {
 
   const double jump = args.number("split-jumps");
   if (!(jump >= 0) || !std::isfinite(jump))
-    throw Error("option '--split-jumps' expects a distance >= 0, got '" + args.str("split-jumps") + "'");
+    throw UsageError("option '--split-jumps' expects a distance >= 0, got '" + args.str("split-jumps") + "'");
 
   const std::string path = args.str("FILE");
   ReadOptions read_options;

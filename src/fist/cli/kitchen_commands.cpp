@@ -1,6 +1,7 @@
 // `fist kitchen ...`: the Kitchen's scripted expert and its data.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -36,6 +37,17 @@ KitchenTask parse_task(const std::string& text) {
   return task;
 }
 
+// The --model folder, checked here so that the error names the option (the environment variable
+// is the default only).
+std::string model_option(const Args& args) {
+  namespace fs = std::filesystem;
+  const std::string folder = args.str("model");
+  if (!folder.empty() && !fs::is_regular_file(fs::path(folder) / KitchenModel::kModelFile))
+    throw Error("--model " + folder + ": no " + KitchenModel::kModelFile +
+                " there (expected a folder in D4RL's d4rl/kitchen/ layout)");
+  return folder;
+}
+
 void expert_options(Args& args) {
   args.option("model", "", "Kitchen model folder in D4RL's d4rl/kitchen/ layout (default: $FIST_KITCHEN_MODEL_DIR)")
       .option("max-steps", "400", "an episode the expert has not finished by then is cut")
@@ -49,16 +61,16 @@ void expert_options(Args& args) {
 
 KitchenEpisodeConfig episode_config(const Args& args) {
   KitchenEpisodeConfig c;
-  c.model_folder = args.str("model");
+  c.model_folder = model_option(args);
   c.max_steps = static_cast<int>(args.integer("max-steps"));
   c.expert.action_noise = args.number("action-noise");
   c.expert.speed_low = args.number("speed-low");
   c.expert.speed_high = args.number("speed-high");
   c.expert.retries = static_cast<int>(args.integer("retries"));
   c.start_noise = args.number("start-noise");
-  if (!(c.start_noise >= 0)) throw Error("--start-noise must be a number of rad >= 0, got " + args.str("start-noise"));
+  if (!(c.start_noise >= 0)) throw UsageError("--start-noise must be a number of rad >= 0, got " + args.str("start-noise"));
   if (c.expert.speed_low <= 0 || c.expert.speed_high < c.expert.speed_low)
-    throw Error("--speed-low and --speed-high must satisfy 0 < low <= high");
+    throw UsageError("--speed-low and --speed-high must satisfy 0 < low <= high");
   return c;
 }
 
@@ -72,12 +84,13 @@ int expert_command(const Argv& argv) {
       .option("seed", "0", "random seed (episode e of task k: derive_seed(derive_seed(seed, k), e))")
       .option("within", "280", "steps within which a task counts as done in time")
       .option("json", "", "write the results here (JSON)")
-      .option("episodes-out", "", "also write the episodes to this HDF5 file in D4RL's kitchen layout (one task only)");
+      .option("episodes-out", "", "also write the episodes to this HDF5 file in D4RL's kitchen layout (one task only)")
+      .flag("quiet", "no progress line");
   expert_options(args);
   if (!args.parse(argv)) return 0;
   const std::string episodes_out = args.str("episodes-out");
   if (!episodes_out.empty() && args.is_set("combinations"))
-    throw Error("--episodes-out writes one task's episodes; it cannot be combined with --combinations");
+    throw UsageError("--episodes-out writes one task's episodes; it cannot be combined with --combinations");
   const KitchenEpisodeConfig config = episode_config(args);
   std::vector<KitchenTask> tasks;
   if (args.is_set("combinations"))
@@ -91,7 +104,7 @@ int expert_command(const Argv& argv) {
   nlohmann::json results = nlohmann::json::array();
   std::printf("%-58s %9s %9s %11s %10s\n", "task", "episodes", "in order", "in time", "mean steps");
   for (size_t k = 0; k < tasks.size(); ++k) {
-    Progress progress(kitchen_combination_name(tasks[k]), episodes, "episodes");
+    Progress progress(kitchen_combination_name(tasks[k]), episodes, "episodes", !args.is_set("quiet"));
     const Dataset data = generate_kitchen_episodes(tasks[k], episodes, derive_seed(args.seed("seed"), k), config, &progress);
     progress.finish();
     if (!episodes_out.empty()) write_d4rl(episodes_out, data);
@@ -168,7 +181,8 @@ int data_command(const Argv& argv) {
       .option("demos", "10", "demonstrations per paper task")
       .option("seed", "0", "random seed")
       .option("workers", "2", "worker threads (one shard each at a time)")
-      .flag("gzip", "compress the HDF5 arrays");
+      .flag("gzip", "compress the HDF5 arrays")
+      .flag("quiet", "no progress line");
   expert_options(args);
   if (!args.parse(argv)) return 0;
   KitchenDatasetConfig c;
@@ -178,6 +192,7 @@ int data_command(const Argv& argv) {
   c.seed = args.seed("seed");
   c.workers = static_cast<int>(args.integer("workers"));
   c.gzip = args.is_set("gzip");
+  c.progress = !args.is_set("quiet");
   const KitchenDatasetSummary s = generate_kitchen_dataset(args.str("out"), c);
   std::printf("wrote %lld rows in %lld episodes to %s (%d shards made, %d kept) in %.1f s; summary in %s/summary.json\n",
               static_cast<long long>(s.rows), static_cast<long long>(s.episodes), args.str("out").c_str(),
@@ -228,7 +243,7 @@ int render_command(const Argv& argv) {
   const auto episodes = split_episodes(data);
   const int64_t e = args.integer("episode");
   if (e < 0 || e >= static_cast<int64_t>(episodes.size()))
-    throw Error("--episode " + std::to_string(e) + ": " + path + " has " + std::to_string(episodes.size()) + " episodes");
+    throw UsageError("--episode " + std::to_string(e) + ": " + path + " has " + std::to_string(episodes.size()) + " episodes");
   const Episode& episode = episodes[static_cast<size_t>(e)];
   const auto qpos = data.infos.find("qpos");
   const bool true_state = qpos != data.infos.end() && qpos->second.cols == Kitchen::kQpos;
@@ -245,9 +260,9 @@ int render_command(const Argv& argv) {
     try {
       step = std::stoll(item);
     } catch (const std::exception&) {
-      throw Error("--steps: '" + item + "' is not a step number (expected e.g. 0,60,120)");
+      throw UsageError("--steps: '" + item + "' is not a step number (expected e.g. 0,60,120)");
     }
-    if (step < 0) throw Error("--steps: " + item + " is negative");
+    if (step < 0) throw UsageError("--steps: " + item + " is negative");
     const int64_t row = std::min(episode.begin + step, episode.end - 1);
     KitchenFrame f;
     const double* q = true_state ? qpos->second.row(row) : data.observations.row(row);
@@ -262,7 +277,7 @@ int render_command(const Argv& argv) {
   o.width = static_cast<int>(args.integer("size"));
   o.height = o.width * 3 / 4;
   o.title = args.str("title").empty() ? path + ", episode " + std::to_string(e) : args.str("title");
-  render_kitchen_frames_png(std::make_shared<const KitchenModel>(args.str("model")), frames, o, args.str("out"));
+  render_kitchen_frames_png(std::make_shared<const KitchenModel>(model_option(args)), frames, o, args.str("out"));
   std::printf("wrote %s (%zu frames)\n", args.str("out").c_str(), frames.size());
   return 0;
 }

@@ -65,7 +65,7 @@ int data_command(const Argv& argv) {
   c.action_noise = args.number("noise");
   c.max_episode_steps = static_cast<int>(args.integer("episode-steps"));
   c.precision = parse_precision(args.str("precision"));
-  if (c.action_noise < 0) throw Error("--noise must be non-negative");
+  if (c.action_noise < 0) throw UsageError("--noise must be non-negative");
 
   Progress progress("maze data", c.transitions, "transitions", !args.is_set("quiet"));
   const Dataset data = generate_maze_data(layout, c, &progress);
@@ -119,7 +119,7 @@ int demos_command(const Argv& argv) {
   MazeCell target = maze_region(args.str("region")).target;
   if (args.given("target")) {
     const auto p = args.point("target");
-    target = MazeLayout::cell_of(p[0], p[1]);
+    target = layout.free_cell_of(p[0], p[1], "--target");
   }
   MazeDemoConfig c;
   c.count = static_cast<int>(args.integer("count"));
@@ -146,9 +146,9 @@ int plot_command(const Argv& argv) {
       .option("data-episodes", "150", "how many episodes of --data to draw (evenly spaced)")
       .option("demos", "", "demonstrations, drawn bold")
       .option("rollouts", "", "policy rollouts, drawn in a third colour")
-      .option("region", "", "mark this region's target (left, right, bottom)")
+      .option("region", "", "mark this region's target (left, right, bottom)", "NAME")
       .option("target", "", "mark this X,Y target")
-      .option("shade", "", "hatch the cells that this layout (e.g. left-blocked) walls off")
+      .option("shade", "", "hatch the cells that this layout (e.g. left-blocked) walls off", "LAYOUT")
       .option("title", "", "title text")
       .option("cell-pixels", "56", "pixels per maze cell");
   if (!args.parse(argv)) return 0;

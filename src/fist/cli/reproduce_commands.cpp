@@ -40,13 +40,13 @@ std::vector<std::string> split_list(const std::string& list) {
 int finetune_epochs_option(const Args& args, const Budget& budget) {
   if (args.str("finetune-epochs").empty()) return 0;
   const int64_t epochs = args.integer("finetune-epochs");
-  if (epochs < 1) throw Error("--finetune-epochs must be at least 1, got " + args.str("finetune-epochs"));
+  if (epochs < 1) throw UsageError("--finetune-epochs must be at least 1, got " + args.str("finetune-epochs"));
   return epochs == static_cast<int64_t>(budget.finetune_epochs) ? 0 : static_cast<int>(epochs);
 }
 
 std::string check_finetune(const std::string& finetune) {
   if (finetune != "all" && finetune != "inverse")
-    throw Error("--finetune must be all or inverse, got '" + finetune + "'");
+    throw UsageError("--finetune must be all or inverse, got '" + finetune + "'");
   return finetune;
 }
 
@@ -76,7 +76,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
               "processes running the seeds at once (each seed on one of them, the same results as one process; "
               "shared stages trained once)")
       .option("worker-seeds", "", "internal (set by --jobs): run only these comma-separated seeds, as a worker")
-      .option("worker-result", "", "internal (set by --jobs): where a worker writes its results")
+      .option("worker-result", "", "internal (set by --jobs): where a worker writes its results", "FILE")
       .flag("quiet", "no progress lines");
   for (const auto& o : task.data_options()) args.option(o.name, "", o.help);
   if (!args.parse(argv)) return 0;
@@ -87,12 +87,9 @@ int reproduce_task(const Task& task, const Argv& argv) {
                 " (WORLD_SIZE or a Slurm step's SLURM_NTASKS): train data-parallel with `fist train skills` or "
                 "`fist train distance`, or unset the variables");
   if (!args.str("demos").empty() && args.str(kind) == "all")
-    throw Error("--demos holds the demos of one " + kind + ": name it with --" + kind + " instead of all");
+    throw UsageError("--demos holds the demos of one " + kind + ": name it with --" + kind + " instead of all");
   std::vector<std::string> variants = task.variants();
-  if (args.str(kind) != "all") {
-    task.check_variant(args.str(kind));
-    variants = {args.str(kind)};
-  }
+  if (args.str(kind) != "all") variants = {task.variant_named(args.str(kind))};
   ReproductionOptions o;
   std::map<std::string, std::string> data_options;
   for (const auto& option : task.data_options())
@@ -108,7 +105,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
   o.seeds = static_cast<int>(args.integer("seeds"));
   o.demos_file = args.str("demos");
   o.jobs = static_cast<int>(args.integer("jobs"));
-  if (o.jobs < 1) throw Error("--jobs must be at least 1, got " + args.str("jobs"));
+  if (o.jobs < 1) throw UsageError("--jobs must be at least 1, got " + args.str("jobs"));
   if (!args.str("worker-seeds").empty()) {
     for (const auto& item : split_list(args.str("worker-seeds"))) {
       try {
@@ -117,12 +114,12 @@ int reproduce_task(const Task& task, const Argv& argv) {
         if (used != item.size()) throw std::invalid_argument(item);
         o.worker_seeds.push_back(seed);
       } catch (const std::exception&) {
-        throw Error("--worker-seeds: '" + item + "' is not a seed (a non-negative integer)");
+        throw UsageError("--worker-seeds: '" + item + "' is not a seed (a non-negative integer)");
       }
     }
     o.worker_result = args.str("worker-result");
-    if (o.worker_result.empty()) throw Error("--worker-seeds needs --worker-result FILE");
-    if (variants.size() != 1) throw Error("--worker-seeds runs one " + kind + ": name it with --" + kind);
+    if (o.worker_result.empty()) throw UsageError("--worker-seeds needs --worker-result FILE");
+    if (variants.size() != 1) throw UsageError("--worker-seeds runs one " + kind + ": name it with --" + kind);
   }
   // A worker is this command again for some seeds, with every setting that decides its results.
   // (It reads the options when called, after every override below.)
@@ -142,11 +139,11 @@ int reproduce_task(const Task& task, const Argv& argv) {
     for (const auto& [name, value] : budget.data_options) argv.insert(argv.end(), {"--" + name, value});
     return argv;
   };
-  if (o.seeds < 1) throw Error("--seeds must be at least 1, got " + args.str("seeds"));
+  if (o.seeds < 1) throw UsageError("--seeds must be at least 1, got " + args.str("seeds"));
   if (!args.str("starts").empty()) o.budget.eval_starts = static_cast<int>(args.integer("starts"));
   if (!args.str("runs").empty()) o.budget.eval_runs = static_cast<int>(args.integer("runs"));
   if (o.budget.eval_starts < 1 || o.budget.eval_runs < 1)
-    throw Error("--starts and --runs must be at least 1, got " + std::to_string(o.budget.eval_starts) + " and " +
+    throw UsageError("--starts and --runs must be at least 1, got " + std::to_string(o.budget.eval_starts) + " and " +
                 std::to_string(o.budget.eval_runs));
   std::vector<VariantResult> results;
   for (const auto& v : variants) {
@@ -158,7 +155,8 @@ int reproduce_task(const Task& task, const Argv& argv) {
   // results_<variant>_finetune-inverse_finetune-epochs-50.md: the results directory's own suffix.
   std::string setting = results_dir("", o.finetune, o.finetune_epochs);
   std::replace(setting.begin(), setting.end(), '/', '_');
-  const std::string path = o.work_dir + "/results_" + args.str(kind) + setting + ".md";
+  const std::string path =
+      o.work_dir + "/results_" + (variants.size() == 1 ? variants.front() : args.str(kind)) + setting + ".md";
   write_text_atomically(path, md);
   std::printf("%s\nwritten to %s (per-%s details: result.json and <method>/seed<k>/eval*.json|csv, rollouts*.png in "
               "%s/<%s>/)\n",
@@ -189,7 +187,9 @@ int report_task(const Task& task, const Argv& argv) {
   const std::string finetune = check_finetune(args.str("finetune"));
   const std::string out =
       args.str("out-dir").empty() ? results_dir(dir, finetune, finetune_epochs) : args.str("out-dir");
-  const auto results = read_results(task, dir, split_list(args.str(kind + "s")), finetune, finetune_epochs);
+  std::vector<std::string> chosen;
+  for (const auto& name : split_list(args.str(kind + "s"))) chosen.push_back(task.variant_named(name));
+  const auto results = read_results(task, dir, chosen, finetune, finetune_epochs);
   std::filesystem::create_directories(out);
   render_report_png(task, results, args.str("starts"), out + "/results.png");
   // The page names the data the results were made on, as `fist reproduce` recorded it.

@@ -46,7 +46,7 @@ bool file_sets(const std::string& text, const std::string& key) {
 
 int64_t positive(const Args& args, const std::string& name) {
   const int64_t v = args.integer(name);
-  if (v < 1) throw Error("--" + name + " must be at least 1, got " + std::to_string(v));
+  if (v < 1) throw UsageError("--" + name + " must be at least 1, got " + std::to_string(v));
   return v;
 }
 
@@ -54,8 +54,8 @@ int64_t positive(const Args& args, const std::string& name) {
 void declare_skill_options(Args& args) {
   args.option("config", "", "JSON config file (keys as in config.json; flags override it)")
       .option("steps", "", "optimiser steps (default 10000; fine-tuning: 50 epochs)")
-      .option("epochs", "", "passes over the training windows instead of --steps: steps = ceil(E * windows / batch)")
-      .option("batch", "", "windows per batch (preset maze 1024, kitchen 128; fine-tuning 128)")
+      .option("epochs", "", "passes over the training windows instead of --steps: steps = ceil(E * windows / batch)", "E")
+      .option("batch", "", "windows per batch (preset maze 1024, kitchen 128; fine-tuning 128)", "N")
       .option("seed", "", "seed for initialisation, sampling and the validation split (default 0)")
       .option("threads", "", "torch threads (default 1; results are bit-reproducible on 1)")
       .option("optimizer", "", "radam (the authors' code, default) or adam")
@@ -63,7 +63,7 @@ void declare_skill_options(Args& args) {
       .option("lr-schedule", "", "constant (default) or cosine (falls to 0 over the run's steps)")
       .option("grad-clip", "", "clip the gradients' global norm to this before each step (default 0: never)")
       .flag("freeze-norm", "BatchNorm layers keep their running statistics (normalise with them, never update them); their scale and shift still train")
-      .option("validation", "", "fraction of the data held out for validation (default 0: none)")
+      .option("validation", "", "fraction of the data held out for validation (default 0: none)", "X")
       .option("validate-every", "", "steps between validation passes (default 500)")
       .option("checkpoint-every", "", "steps between checkpoints (default 500)")
       .option("log-every", "", "steps between log.jsonl lines (default 50)")
@@ -72,14 +72,14 @@ void declare_skill_options(Args& args) {
 }
 
 void apply_skill_flags(const Args& args, SkillTrainingConfig& c) {
-  if (args.given("steps") && args.given("epochs")) throw Error("give --steps or --epochs, not both");
+  if (args.given("steps") && args.given("epochs")) throw UsageError("give --steps or --epochs, not both");
   if (args.given("steps")) {
     c.steps = positive(args, "steps");
     c.epochs = 0;
   }
   if (args.given("epochs")) {
     c.epochs = args.number("epochs");
-    if (!(c.epochs > 0)) throw Error("--epochs must be positive");
+    if (!(c.epochs > 0)) throw UsageError("--epochs must be positive");
   }
   if (args.given("batch")) c.batch_size = positive(args, "batch");
   if (args.given("seed")) c.seed = args.seed("seed");
@@ -138,13 +138,13 @@ int train_skills_command(const Argv& argv) {
   args.option("horizon", "", "H: actions per skill window (default 10)")
       .option("sampling", "", "window (uniform over all windows) or episode (uniform episode, then window)")
       .option("prior-loss", "", "detached_nll (the authors' code, default) or analytic_kl (the paper's KL)")
-      .option("beta", "", "weight of KL(q(z | window) || N(0, I)) (preset's: maze 0.01, kitchen 5e-4)")
+      .option("beta", "", "weight of KL(q(z | window) || N(0, I)) (preset's: maze 0.01, kitchen 5e-4)", "X")
       .option("latent-dim", "", "Z, the skill dimension (default 10)")
       .option("inverse-goal-dims", "", "the inverse model reads only the first K coordinates of s_t+H (e.g. 2: a "
-                                       "maze's x, y); default 0, the whole state (the paper)")
+                                       "maze's x, y); default 0, the whole state (the paper)", "K")
       .flag("inverse-goal-relative", "the inverse model reads s_t+H minus s_t (over the coordinates it reads)")
       .option("hidden-state-dims", "", "the networks read the state's first K coordinates as 0 (e.g. 2: a maze's "
-                                       "x, y, so skills are the same anywhere); default 0")
+                                       "x, y, so skills are the same anywhere); default 0", "K")
       .flag("state-prior", "also train the state-only skill prior p(z | s_t) (the SPiRL baseline)")
       .flag("no-inverse", "leave out the inverse skill model q(z | s_t, s_t+H)");
   if (!args.parse(argv)) return 0;

@@ -1,6 +1,7 @@
 #include "fist/envs/maze_layout.h"
 
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <map>
 
@@ -141,6 +142,19 @@ std::vector<MazeCell> MazeLayout::wall_cells() const {
 
 MazeCell MazeLayout::cell_of(double x, double y) {
   return {static_cast<int>(std::nearbyint(x)), static_cast<int>(std::nearbyint(y))};
+}
+
+MazeCell MazeLayout::free_cell_of(double x, double y, const std::string& what) const {
+  const MazeCell c = cell_of(x, y);
+  char point[96];
+  std::snprintf(point, sizeof point, "(%g, %g)", x, y);
+  if (!std::isfinite(x) || !std::isfinite(y) || c.row < 0 || c.col < 0 || c.row >= rows_ || c.col >= cols_)
+    throw Error(what + " " + point + " lies outside the maze '" + name_ + "' (rows 0.." + std::to_string(rows_ - 1) +
+                ", columns 0.." + std::to_string(cols_ - 1) + ")");
+  if (is_wall(c.row, c.col))
+    throw Error(what + " " + point + " lies in a wall of the maze '" + name_ + "' (cell " + std::to_string(c.row) +
+                ", " + std::to_string(c.col) + ")");
+  return c;
 }
 
 std::string MazeLayout::to_string() const {

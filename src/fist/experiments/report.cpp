@@ -35,7 +35,7 @@ size_t protocol_index(const Task& task, const std::string& protocol) {
     if (protocols[p].name == protocol) return p;
     known += (known.empty() ? "" : ", ") + protocols[p].name;
   }
-  throw Error("unknown protocol '" + protocol + "' of " + task.title() + " (expected one of: " + known + ")");
+  throw UsageError("unknown protocol '" + protocol + "' of " + task.title() + " (expected one of: " + known + ")");
 }
 
 // "k/n": starts solved in every run over all seeds, of all seeds' starts.

@@ -44,7 +44,12 @@ void Task::check_variant(const std::string& variant) const {
   if (std::find(known.begin(), known.end(), variant) != known.end()) return;
   std::string list;
   for (const auto& v : known) list += (list.empty() ? "" : ", ") + v;
-  throw Error("unknown " + title() + " " + variant_kind() + " '" + variant + "' (expected one of: " + list + ")");
+  throw UsageError("unknown " + title() + " " + variant_kind() + " '" + variant + "' (expected one of: " + list + ")");
+}
+
+std::string Task::variant_named(const std::string& name) const {
+  check_variant(name);
+  return name;
 }
 
 void Task::check_demos(const Dataset& demos, const std::string& source) const {
@@ -64,7 +69,7 @@ const Method& find_method(const std::vector<Method>& methods, const std::string&
     if (m.name == name) return m;
     known += (known.empty() ? "" : ", ") + m.name;
   }
-  throw Error("unknown method '" + name + "' (expected one of: " + known + ", or all)");
+  throw UsageError("unknown method '" + name + "' (expected one of: " + known + ", or all)");
 }
 
 std::vector<std::string> parse_method_list(const std::vector<Method>& methods, const std::string& list) {
@@ -77,7 +82,7 @@ std::vector<std::string> parse_method_list(const std::vector<Method>& methods, c
   while (begin <= list.size()) {
     const size_t end = std::min(list.find(',', begin), list.size());
     const std::string name = list.substr(begin, end - begin);
-    if (name.empty()) throw Error("--methods: empty name in '" + list + "'");
+    if (name.empty()) throw UsageError("--methods: empty name in '" + list + "'");
     find_method(methods, name);  // checks it
     if (std::find(names.begin(), names.end(), name) == names.end()) names.push_back(name);
     begin = end + 1;

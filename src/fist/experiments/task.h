@@ -113,6 +113,9 @@ class Task {
   virtual std::vector<std::string> variants() const = 0;
   // Throws fist::Error naming the variant and the known ones when it is not one.
   virtual void check_variant(const std::string& variant) const;
+  // The variant a user's name for it means (the Kitchen: "1", "task1" and the task's sub-tasks all
+  // name task1), checked as check_variant does. The default takes the names of variants() only.
+  virtual std::string variant_named(const std::string& name) const;
 
   virtual Budget budget(const std::string& name) const = 0;
   virtual std::vector<std::string> budget_names() const = 0;

@@ -32,7 +32,7 @@ const Task& find_task(const std::string& name) {
     if (t->name() == name) return *t;
     known += (known.empty() ? "" : ", ") + t->name();
   }
-  throw Error("unknown task '" + name + "' (expected one of: " + known + ")");
+  throw UsageError("unknown task '" + name + "' (expected one of: " + known + ")");
 }
 
 }  // namespace fist

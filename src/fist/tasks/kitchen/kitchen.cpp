@@ -84,8 +84,8 @@ KitchenModel::KitchenModel(const std::string& folder) : folder_(folder.empty() ?
   // Both files are checked before the (slow) compile, so a wrong folder fails at once.
   for (const std::string& p : {model_path, config_path})
     if (!fs::is_regular_file(p))
-      throw Error("Kitchen model folder '" + folder_ + "' lacks '" + p +
-                  "' (expected D4RL's d4rl/kitchen/ layout; the folder comes from " + kFolderVariable + ")");
+      throw Error("Kitchen model folder '" + folder_ + "' lacks '" + p + "' (expected D4RL's d4rl/kitchen/ layout" +
+                  (folder.empty() ? std::string("; the folder comes from ") + kFolderVariable : std::string()) + ")");
 
   // Robot limits and noise, read as D4RL reads them: element qpos<i> for each of the 30 qpos values.
   const std::string config = read_file(config_path);

@@ -87,10 +87,12 @@ const KitchenPaperTask& kitchen_paper_task(const std::string& name) {
   const auto& tasks = kitchen_paper_tasks();
   std::string known;
   for (size_t i = 0; i < tasks.size(); ++i) {
-    if (name == tasks[i].name || name == std::to_string(i + 1)) return tasks[i];
-    known += (known.empty() ? "" : ", ") + std::to_string(i + 1) + " (" + tasks[i].name + ")";
+    if (name == tasks[i].name || name == std::to_string(i + 1) || name == "task" + std::to_string(i + 1))
+      return tasks[i];
+    known += (known.empty() ? "" : ", ") + std::to_string(i + 1) + " or task" + std::to_string(i + 1) + " (" +
+             tasks[i].name + ")";
   }
-  throw Error("unknown Kitchen task '" + name + "' (expected one of: " + known + ")");
+  throw UsageError("unknown Kitchen task '" + name + "' (expected one of: " + known + ")");
 }
 
 Dataset generate_kitchen_episodes(const KitchenTask& task, int episodes, uint64_t seed,

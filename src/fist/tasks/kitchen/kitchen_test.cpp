@@ -55,11 +55,25 @@ TEST(KitchenModel, LoadsWithTheExpectedSizesGainsAndLimits) {
 }
 
 TEST(KitchenModel, AWrongFolderFailsNamingTheFile) {
-  expect_error([] { KitchenModel("/nonexistent/kitchen"); },
-               {"/nonexistent/kitchen", "franka_kitchen_jntpos_act_ab.xml", "FIST_KITCHEN_MODEL_DIR"});
+  expect_error([] { KitchenModel("/nonexistent/kitchen"); }, {"/nonexistent/kitchen", "franka_kitchen_jntpos_act_ab.xml"});
+  try {
+    KitchenModel("/nonexistent/kitchen");
+  } catch (const Error& e) {  // a folder given is the caller's, not the environment variable's
+    EXPECT_EQ(std::string(e.what()).find(KitchenModel::kFolderVariable), std::string::npos) << e.what();
+  }
+  {
+    const char* before = std::getenv(KitchenModel::kFolderVariable);
+    const std::string kept = before ? before : "";
+    setenv(KitchenModel::kFolderVariable, "/nonexistent/from-the-variable", 1);
+    expect_error([] { KitchenModel(""); }, {"/nonexistent/from-the-variable", "FIST_KITCHEN_MODEL_DIR"});
+    if (before)
+      setenv(KitchenModel::kFolderVariable, kept.c_str(), 1);
+    else
+      unsetenv(KitchenModel::kFolderVariable);
+  }
   // A folder whose model does not parse: the file and MuJoCo's own message.
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("fist_kitchen_broken_" + std::to_string(::getpid()));
+  const fs::path dir = fs::path(test_path("kitchen_broken"));
   fs::create_directories(dir / "adept_envs/franka/assets");
   std::ofstream(dir / KitchenModel::kModelFile) << "<mujoco><worldbody><body></mujoco>\n";
   expect_error([&] { KitchenModel(dir.string()); }, {"franka_config.xml"});

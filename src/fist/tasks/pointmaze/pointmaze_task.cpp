@@ -228,6 +228,7 @@ EvaluationScene PointMazeTask::scene(const std::string& variant, const std::map<
       option(options, "data-layout").empty() ? blocked(variant) : MazeLayout::resolve(option(options, "data-layout"));
   const std::array<double, 2> target =
       option(options, "target").empty() ? target_of(find_region(config_, variant)) : parse_target(option(options, "target"));
+  maze.free_cell_of(target[0], target[1], "target");
   EvaluationScene s;
   auto model = std::make_shared<const PointMazeModel>(maze);
   s.environment = [model] { return std::unique_ptr<Environment>(std::make_unique<PointMaze>(model)); };

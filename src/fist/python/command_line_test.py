@@ -1,0 +1,96 @@
+"""The command line as a user meets it: exit codes, --help, --version, --quiet, and mistakes refused
+before any work with a message naming the option and the value."""
+import re
+import subprocess
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def fist_run(fist_executable):
+    def run(*args):
+        return subprocess.run([fist_executable, *map(str, args)], capture_output=True, text=True)
+    return run
+
+
+def command_lines(fist_run, words=()):
+    """Every command line `fist --help` leads to, following each command listing down to its leaves."""
+    listing = fist_run(*words, "--help").stdout
+    if not listing.startswith(f"usage: {' '.join(('fist', *words))} <command>"):
+        return [list(words)]
+    names = re.findall(r"^  (\S+) ", listing.split("commands:\n", 1)[1].split("\n\n", 1)[0], re.M)
+    assert names, listing
+    found = []
+    for name in names:
+        found += command_lines(fist_run, (*words, name))
+    return found
+
+
+def test_every_help_names_the_value_each_option_expects(fist_run):
+    lines = command_lines(fist_run)
+    assert ["evaluate", "pointmaze"] in lines and ["kitchen", "expert"] in lines and len(lines) > 20
+    for words in lines:
+        if words == ["version"]:
+            continue
+        done = fist_run(*words, "--help")
+        assert done.returncode == 0, (words, done.stderr)
+        assert " VALUE" not in done.stdout, (words, done.stdout)
+        options = re.findall(r"^  --(\S+)( \S+)?", done.stdout, re.M)
+        assert options, (words, done.stdout)
+
+
+def test_every_long_command_takes_quiet(fist_run):
+    for words in (["maze", "data"], ["antmaze", "controller"], ["antmaze", "data"], ["kitchen", "expert"],
+                  ["kitchen", "data"], ["train", "skills"], ["train", "distance"], ["finetune"],
+                  ["evaluate", "pointmaze"], ["evaluate", "antmaze"], ["evaluate", "kitchen"],
+                  ["reproduce", "pointmaze"], ["reproduce", "antmaze"], ["reproduce", "kitchen"]):
+        assert "\n  --quiet\n" in fist_run(*words, "--help").stdout, words
+
+
+def test_version(fist_run):
+    for flag in ("--version", "version"):
+        done = fist_run(flag)
+        assert done.returncode == 0 and re.fullmatch(r"fist \d+\.\d+\.\d+\n", done.stdout), done.stdout
+
+
+def test_usage_errors_exit_2_and_runtime_errors_1(fist_run, tmp_path):
+    for args in (["train", "skills", "--bogus", 1], ["nosuch"], ["train", "skills", "--data"],
+                 ["evaluate", "pointmaze", "--out", tmp_path], ["evaluate", "pointmaze", "--demos"],
+                 ["reproduce", "pointmaze", "--methods", "nosuch"], ["report", "kitchen", "--tasks", "9"]):
+        done = fist_run(*args)
+        assert done.returncode == 2, (args, done.returncode, done.stderr)
+        assert done.stderr.startswith("fist: error: "), done.stderr
+    done = fist_run("dataset", "info", tmp_path / "missing.h5")
+    assert done.returncode == 1 and "missing.h5" in done.stderr, done.stderr
+
+
+def test_an_unwritable_out_is_refused_before_the_evaluation(fist_run, pointmaze):
+    done = fist_run("evaluate", "pointmaze", "--oracle", "--demos", pointmaze["demos"], "--out", "/proc/fist-out",
+                    "--starts", 1, "--runs", 1)
+    assert done.returncode == 1 and "--out /proc/fist-out" in done.stderr, done.stderr
+    assert "episodes" not in done.stderr  # no evaluation ran (its progress line counts episodes)
+
+
+def test_a_target_outside_the_maze_or_in_a_wall_is_refused(fist_run, tmp_path, pointmaze):
+    for target, expected in (("100,100", "lies outside the maze"), ("0,0", "lies in a wall"), ("-3,2", "outside")):
+        done = fist_run("maze", "demos", "--target", target, "--out", tmp_path / "demos.h5")
+        assert done.returncode == 1 and f"--target ({target.replace(',', ', ')})" in done.stderr, done.stderr
+        assert expected in done.stderr, done.stderr
+        done = fist_run("evaluate", "pointmaze", "--oracle", "--target", target, "--demos", pointmaze["demos"],
+                        "--out", tmp_path, "--starts", 1, "--runs", 1, "--quiet")
+        assert done.returncode == 1 and expected in done.stderr, done.stderr
+    assert not (tmp_path / "demos.h5").exists()
+
+
+def test_kitchen_commands_take_a_task_by_number_or_name(fist_run, tmp_path):
+    # Read from the work directory as task1, whichever way it was named.
+    for name in ("1", "task1"):
+        done = fist_run("report", "kitchen", "--tasks", name, "--work-dir", tmp_path)
+        assert done.returncode == 1 and "task1" in done.stderr and "result.json" in done.stderr, done.stderr
+
+
+def test_the_kitchen_model_option_is_named_in_its_error(fist_run, tmp_path):
+    for command in (["kitchen", "expert", "--episodes", 1], ["kitchen", "data", "--out", tmp_path / "data"]):
+        done = fist_run(*command, "--model", tmp_path / "nowhere", "--quiet")
+        assert done.returncode == 1, done.stderr
+        assert f"--model {tmp_path / 'nowhere'}" in done.stderr and "FIST_KITCHEN_MODEL_DIR" not in done.stderr
