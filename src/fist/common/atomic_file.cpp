@@ -35,11 +35,15 @@ bool process_is_gone(pid_t pid) { return pid > 0 && ::kill(pid, 0) != 0 && errno
 
 std::string temporary_path_of(const std::string& path) { return path + ".tmp." + std::to_string(getpid()); }
 
-int remove_stale_temporaries(const std::string& directory) {
+namespace {
+
+// Removes the stale temporaries in `directory`, of `only` when it is not empty.
+int remove_stale(const std::string& directory, const std::string& only) {
   int removed = 0;
   std::error_code ec;
   for (fs::directory_iterator it(directory.empty() ? "." : directory, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
+    if (!only.empty() && name.rfind(only + ".tmp.", 0) != 0) continue;
     const pid_t owner = temporary_owner(name);
     if (owner == 0 || owner == getpid() || !process_is_gone(owner)) continue;
     std::error_code type_ec;
@@ -49,6 +53,10 @@ int remove_stale_temporaries(const std::string& directory) {
   return removed;
 }
 
+}  // namespace
+
+int remove_stale_temporaries(const std::string& directory) { return remove_stale(directory, ""); }
+
 void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write) {
   const fs::path target(path);
   if (target.has_parent_path()) {
@@ -56,7 +64,7 @@ void write_atomically(const std::string& path, const std::function<void(const st
     fs::create_directories(target.parent_path(), ec);
     if (ec) throw Error("cannot create directory '" + target.parent_path().string() + "': " + ec.message());
   }
-  remove_stale_temporaries(target.has_parent_path() ? target.parent_path().string() : ".");
+  remove_stale(target.has_parent_path() ? target.parent_path().string() : ".", target.filename().string());
   const std::string tmp = temporary_path_of(path);
   try {
     write(tmp);

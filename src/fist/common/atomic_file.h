@@ -9,9 +9,9 @@
 namespace fist {
 
 // Calls `write(temporary_path)`, then renames the temporary to `path`. Creates missing parent
-// directories, and first removes the temporaries of `path`'s directory that processes now dead
-// left behind (killed mid-write, they would keep a full disk full). On an exception the temporary
-// is removed and the exception propagates.
+// directories, and first removes the temporaries of `path` that processes now dead left behind
+// (killed mid-write, they would keep a full disk full). On an exception the temporary is removed
+// and the exception propagates.
 void write_atomically(const std::string& path, const std::function<void(const std::string&)>& write);
 
 // Writes `bytes` atomically with checked writes, flushed to the disk before the rename.
@@ -24,7 +24,9 @@ void write_text_atomically(const std::string& path, const std::string& content);
 std::string temporary_path_of(const std::string& path);
 
 // Removes the "<name>.tmp.<pid>" files in `directory` whose process no longer runs on this host;
-// returns how many. Those of live processes (another run writing there now) are left alone.
+// returns how many. Those of live processes (another run writing there now) are left alone. Meant
+// for folders only fist writes (a training run's, the data's shards): in a folder of the user's,
+// another program's file of that form would go too, so write_atomically sweeps its own target's.
 int remove_stale_temporaries(const std::string& directory);
 
 std::string read_text_file(const std::string& path);

@@ -26,21 +26,28 @@ void touch(const fs::path& path) { std::ofstream(path) << "partial"; }
 
 }  // namespace
 
-TEST(AtomicFile, AWriteRemovesTheTemporariesOfDeadProcessesOnlyAndLeavesNoneOfItsOwn) {
+TEST(AtomicFile, AWriteRemovesItsTargetsTemporariesOfDeadProcessesOnlyAndLeavesNoneOfItsOwn) {
   const fs::path dir = test_dir("atomic_stale");
-  const fs::path dead = dir / ("checkpoint.pt.tmp." + std::to_string(dead_pid()));
-  const fs::path mine = dir / ("other.json.tmp." + std::to_string(getpid()));  // this process writing now
-  const fs::path alive = dir / "result.json.tmp.1";                             // init never ends
+  const pid_t gone = dead_pid();
+  const fs::path dead = dir / ("checkpoint.pt.tmp." + std::to_string(gone));
+  const fs::path mine = dir / ("result.json.tmp." + std::to_string(getpid()));  // this process writing now
+  const fs::path alive = dir / "checkpoint.pt.tmp.1";                             // init never ends
+  const fs::path other_file = dir / ("model.pt.tmp." + std::to_string(gone));      // another target's
   const fs::path unrelated = dir / "notes.tmp.txt";
-  for (const auto& p : {dead, mine, alive, unrelated}) touch(p);
+  for (const auto& p : {dead, mine, alive, other_file, unrelated}) touch(p);
   write_text_atomically((dir / "checkpoint.pt").string(), "new");
   EXPECT_FALSE(fs::exists(dead));
   EXPECT_TRUE(fs::exists(mine));
   EXPECT_TRUE(fs::exists(alive));
+  EXPECT_TRUE(fs::exists(other_file));  // a write sweeps its own target's only
   EXPECT_TRUE(fs::exists(unrelated));
   EXPECT_EQ(read_text_file((dir / "checkpoint.pt").string()), "new");
-  EXPECT_FALSE(fs::exists(temporary_path_of((dir / "checkpoint.pt").string())));
-  EXPECT_EQ(remove_stale_temporaries(dir.string()), 0);  // nothing stale is left
+  // A folder only fist writes is swept whole: the dead process's other temporary goes, the rest stay.
+  EXPECT_EQ(remove_stale_temporaries(dir.string()), 1);
+  EXPECT_FALSE(fs::exists(other_file));
+  EXPECT_TRUE(fs::exists(mine));
+  EXPECT_TRUE(fs::exists(alive));
+  EXPECT_TRUE(fs::exists(unrelated));
 }
 
 TEST(AtomicFile, AFailedWriteLeavesTheOldFileAndNoTemporary) {

@@ -34,6 +34,7 @@ ShardRun generate_shards(const ShardPlan& plan, const ShardMaker& make) {
     write_text_atomically(settings_path, settings.dump(2) + "\n");
   }
 
+  remove_stale_temporaries(shard_dir.string());  // shards a killed run was writing
   ShardRun run;
   if (!plan.units.empty() && plan.units.size() != plan.names.size())
     throw Error(plan.label + ": " + std::to_string(plan.units.size()) + " unit counts for " +

@@ -233,6 +233,9 @@ Json comparable(Json j) {
 
 RunStart prepare_run_directory(const RunPaths& paths, const std::string& config_json) {
   const Json wanted = comparable(Json::parse(config_json));
+  // What a run killed mid-write left (a checkpoint's or model's temporary) goes, so that it does
+  // not keep a full disk full.
+  if (fs::is_directory(paths.dir)) remove_stale_temporaries(paths.dir);
   if (fs::exists(paths.config)) {
     Json existing;
     try {
