@@ -87,7 +87,9 @@ TEST(AntMazeGrid, CellCentresAndLookupAgree) {
   EXPECT_EQ(AntMazeGrid::centre({1, 1})[1], 0.0);
   EXPECT_EQ(AntMazeGrid::centre({7, 10})[0], 36.0);
   EXPECT_EQ(AntMazeGrid::centre({7, 10})[1], 24.0);
-  for (const auto& c : MazeLayout::builtin("large").free_cells()) {
+  // The layout outlives the loop: a range-for over a temporary's member reads freed memory.
+  const MazeLayout large = MazeLayout::builtin("large");
+  for (const auto& c : large.free_cells()) {
     const auto p = AntMazeGrid::centre(c);
     EXPECT_EQ(AntMazeGrid::cell_of(p[0] + 1.9, p[1] - 1.9), c);
   }
