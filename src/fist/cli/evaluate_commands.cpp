@@ -2,7 +2,9 @@
 // reference policy, e.g. PointMaze's waypoint oracle), with any look-up, sampling and re-selection
 // setting, in the variant's scene or one the task's scene options change.
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -122,6 +124,11 @@ int evaluate_task(const Task& task, const Argv& argv) {
   // Where the results go, checked before any work.
   const std::string dir = args.str("out");
   check_writable_directory(dir, "--out");
+  for (const char* file : {"trajectories", "plan-trace", "plan-graph-csv"})
+    if (!args.str(file).empty()) {
+      const std::filesystem::path parent = std::filesystem::path(args.str(file)).parent_path();
+      check_writable_directory(parent.empty() ? "." : parent.string(), std::string("--") + file);
+    }
   const Dataset demos = read_dataset(args.str("demos"));
   // One environment of the scene, that every model and data file is checked against before the
   // first step (a model of another task would read and write past the arrays it is handed).
@@ -181,7 +188,12 @@ int evaluate_task(const Task& task, const Argv& argv) {
     check_sizes_fit("--skills " + args.str("skills"), networks.state_dim, networks.action_dim, *probe, environment);
     const DenseNetwork distance_encoder = networks.distance_encoder;  // empty without a distance model
     const bool has_distance = !distance_encoder.empty();
-    auto fist = std::make_unique<FistPolicy>(std::move(networks), demos, split_episodes(demos), o);
+    std::unique_ptr<FistPolicy> fist;
+    try {
+      fist = std::make_unique<FistPolicy>(std::move(networks), demos, split_episodes(demos), o);
+    } catch (const Error& e) {
+      throw Error("--skills " + args.str("skills") + ": " + e.what());
+    }
     o.horizon = fist->options().horizon;
     if (args.str("plan-data").empty()) {
       if (!args.str("plan-trace").empty() || !args.str("plan-graph-csv").empty())
@@ -231,7 +243,11 @@ int evaluate_task(const Task& task, const Argv& argv) {
         FistNetworks plan_networks = load_fist_networks(args.str("plan-skills"), distance_path);
         check_sizes_fit("--plan-skills " + args.str("plan-skills"), plan_networks.state_dim, plan_networks.action_dim,
                         *probe, environment);
-        off_demo = std::make_unique<FistPolicy>(std::move(plan_networks), demos, split_episodes(demos), o);
+        try {
+          off_demo = std::make_unique<FistPolicy>(std::move(plan_networks), demos, split_episodes(demos), o);
+        } catch (const Error& e) {
+          throw Error("--plan-skills " + args.str("plan-skills") + ": " + e.what());
+        }
       }
       auto anywhere = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph),
                                                            near_squared, plan_lookup == "progress");
@@ -243,7 +259,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
         const std::filesystem::path trace_path(args.str("plan-trace"));
         if (trace_path.has_parent_path()) std::filesystem::create_directories(trace_path.parent_path());
         trace.reset(std::fopen(trace_path.c_str(), "w"));
-        if (!trace) throw UsageError("--plan-trace: cannot write '" + args.str("plan-trace") + "'");
+        if (!trace) throw Error("--plan-trace " + args.str("plan-trace") + ": cannot write (" + std::strerror(errno) + ")");
         anywhere->trace_to(trace.get());
       }
       policy = std::move(anywhere);

@@ -243,11 +243,11 @@ std::string gib_text(double bytes) {
 }
 
 // The number of elements `shape` claims, checked before anything is allocated for them: the
-// product must not overflow, the values (read as float64) must fit in this machine's memory, and a
-// dataset stored without filters must hold every element it claims (a header can claim any shape;
-// believing it would end in bad_alloc, or in a wrapped-around count).
-size_t checked_element_count(hid_t dataset, const std::vector<hsize_t>& shape, size_t type_size,
-                             const std::string& path, const std::string& key) {
+// product must not overflow and the values (read as float64) must fit in this machine's memory (a
+// header can claim any shape; believing it ended in bad_alloc, or in a wrapped-around count). A
+// file cut short is refused when it is opened: HDF5 compares its length with the one it records.
+// A dataset whose data were never written is legal HDF5 and reads as its fill value.
+size_t checked_element_count(const std::vector<hsize_t>& shape, const std::string& path, const std::string& key) {
   uint64_t count = 1;
   for (const hsize_t d : shape) {
     if (d != 0 && count > std::numeric_limits<uint64_t>::max() / sizeof(double) / d)
@@ -260,17 +260,6 @@ size_t checked_element_count(hid_t dataset, const std::vector<hsize_t>& shape, s
     fail_key(path, key, "claims shape " + shape_text(shape) + ": " + std::to_string(count) + " values, " +
                             gib_text(bytes) + " as float64, more than this machine's memory (" +
                             gib_text(static_cast<double>(memory)) + ")");
-  Handle plist(H5Dget_create_plist(dataset), H5Pclose);
-  if (count > 0 && plist.valid() && H5Pget_nfilters(plist.get()) == 0 && H5Pget_external_count(plist.get()) == 0 &&
-      H5Pget_layout(plist.get()) != H5D_VIRTUAL) {
-    const hsize_t stored = H5Dget_storage_size(dataset);
-    const double needed = static_cast<double>(count) * static_cast<double>(type_size);
-    if (static_cast<double>(stored) < needed)
-      fail_key(path, key, "claims shape " + shape_text(shape) + " (" + std::to_string(count) + " values of " +
-                              std::to_string(type_size) + " bytes) but the file stores " + std::to_string(stored) +
-                              " bytes of it (a truncated or corrupt file?)");
-  }
-  H5Eclear2(H5E_DEFAULT);
   return static_cast<size_t>(count);
 }
 
@@ -293,7 +282,7 @@ NumericArray read_numeric(hid_t parent, const std::string& name, const std::stri
   if (rank < 0) fail_key(path, key, "has an unreadable shape (" + hdf5_reason() + ")");
   out.shape.resize(static_cast<size_t>(rank));
   if (rank > 0) H5Sget_simple_extent_dims(space.get(), out.shape.data(), nullptr);
-  out.values.resize(checked_element_count(dataset.get(), out.shape, out.type_size, path, key));
+  out.values.resize(checked_element_count(out.shape, path, key));
   const size_t count = out.values.size();
 
   if (out.type_class == H5T_ENUM) {

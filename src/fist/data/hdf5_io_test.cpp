@@ -650,7 +650,8 @@ TEST(Hdf5Errors, AHeaderClaimingMoreThanMemoryHoldsIsRefusedByName) {
   TempDir dir;
   const std::string path = dir.file("huge.hdf5");
   const hsize_t rows = hsize_t{1} << 40;
-  write_d4rl_fixture(path, 3, "observations", [&](FixtureWriter& w) { w.claimed("observations", {rows, 4}, {1024, 4}, true); });
+  write_d4rl_fixture(path, 3, "observations",
+                     [&](FixtureWriter& w) { w.claimed("observations", {rows, 4}, {1024, 4}, true); });
   expect_error([&] { read_dataset(path); },
                {path, "key 'observations'", "(1099511627776, 4)", "more than this machine's memory"});
 }
@@ -663,16 +664,22 @@ TEST(Hdf5Errors, AShapeWhoseElementCountOverflowsIsRefusedByName) {
   expect_error([&] { read_dataset(path); }, {path, "key 'actions'", "more values than can be addressed"});
 }
 
-TEST(Hdf5Errors, AnUncompressedDatasetStoringLessThanItClaimsIsRefusedByName) {
+TEST(Hdf5Read, ADatasetNeverWrittenReadsAsItsFillValue) {
+  // Legal HDF5 (h5py's create_dataset without data): no storage, every value the fill value, 0.
   TempDir dir;
-  const std::string path = dir.file("truncated.hdf5");
+  const std::string path = dir.file("unwritten.hdf5");
   write_d4rl_fixture(path, 3, "observations", [&](FixtureWriter& w) { w.claimed("observations", {3, 2}); });
-  expect_error([&] { read_dataset(path); },
-               {path, "key 'observations'", "(3, 2)", "the file stores 0 bytes of it"});
-  // The same file with its data written reads.
-  const std::string whole = dir.file("whole.hdf5");
-  write_d4rl_fixture(whole, 3);
-  EXPECT_EQ(read_dataset(whole).size(), 3);
+  const Dataset d = read_dataset(path);
+  EXPECT_EQ(d.size(), 3);
+  EXPECT_EQ(d.observations.values, std::vector<double>(6, 0.0));
+}
+
+TEST(Hdf5Errors, AFileCutShortIsRefusedByName) {
+  TempDir dir;
+  const std::string path = dir.file("cut.hdf5");
+  write_d4rl(path, random_dataset(2000, Precision::Float64, false));
+  fs::resize_file(path, fs::file_size(path) / 2);
+  expect_error([&] { read_dataset(path); }, {path, "truncated"});
 }
 
 }  // namespace

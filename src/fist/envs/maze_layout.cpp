@@ -145,15 +145,17 @@ MazeCell MazeLayout::cell_of(double x, double y) {
 }
 
 MazeCell MazeLayout::free_cell_of(double x, double y, const std::string& what) const {
-  const MazeCell c = cell_of(x, y);
   char point[96];
   std::snprintf(point, sizeof point, "(%g, %g)", x, y);
-  if (!std::isfinite(x) || !std::isfinite(y) || c.row < 0 || c.col < 0 || c.row >= rows_ || c.col >= cols_)
-    throw Error(what + " " + point + " lies outside the maze '" + name_ + "' (rows 0.." + std::to_string(rows_ - 1) +
-                ", columns 0.." + std::to_string(cols_ - 1) + ")");
+  // On the doubles first: rounding a NaN or a huge value to int is undefined.
+  const double row = std::nearbyint(x), col = std::nearbyint(y);
+  if (!(row >= 0 && col >= 0 && row < rows_ && col < cols_))
+    throw UsageError(what + " " + point + " lies outside the maze '" + name_ + "' (rows 0.." +
+                     std::to_string(rows_ - 1) + ", columns 0.." + std::to_string(cols_ - 1) + ")");
+  const MazeCell c = cell_of(x, y);
   if (is_wall(c.row, c.col))
-    throw Error(what + " " + point + " lies in a wall of the maze '" + name_ + "' (cell " + std::to_string(c.row) +
-                ", " + std::to_string(c.col) + ")");
+    throw UsageError(what + " " + point + " lies in a wall of the maze '" + name_ + "' (cell " +
+                     std::to_string(c.row) + ", " + std::to_string(c.col) + ")");
   return c;
 }
 

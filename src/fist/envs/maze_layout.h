@@ -37,8 +37,8 @@ class MazeLayout {
   std::vector<MazeCell> wall_cells() const;
   // The cell a PointMaze position (qpos) lies in, as D4RL's controller rounds it.
   static MazeCell cell_of(double x, double y);
-  // The cell of point (x, y) when it is a free cell of this maze; else fist::Error naming `what`
-  // (e.g. "--target"), the point and whether it lies outside the maze or in a wall.
+  // The cell of point (x, y) when it is a free cell of this maze; else fist::UsageError naming
+  // `what` (e.g. "--target"), the point and whether it lies outside the maze or in a wall.
   MazeCell free_cell_of(double x, double y, const std::string& what) const;
   // The text form, rows separated by newlines.
   std::string to_string() const;

@@ -72,13 +72,14 @@ def test_an_unwritable_out_is_refused_before_the_evaluation(fist_run, pointmaze)
 
 
 def test_a_target_outside_the_maze_or_in_a_wall_is_refused(fist_run, tmp_path, pointmaze):
-    for target, expected in (("100,100", "lies outside the maze"), ("0,0", "lies in a wall"), ("-3,2", "outside")):
+    for target, expected in (("100,100", "lies outside the maze"), ("0,0", "lies in a wall"), ("-3,2", "outside"),
+                             ("nan,2", "outside")):
         done = fist_run("maze", "demos", "--target", target, "--out", tmp_path / "demos.h5")
-        assert done.returncode == 1 and f"--target ({target.replace(',', ', ')})" in done.stderr, done.stderr
+        assert done.returncode == 2 and f"--target ({target.replace(',', ', ')})" in done.stderr, done.stderr
         assert expected in done.stderr, done.stderr
         done = fist_run("evaluate", "pointmaze", "--oracle", "--target", target, "--demos", pointmaze["demos"],
                         "--out", tmp_path, "--starts", 1, "--runs", 1, "--quiet")
-        assert done.returncode == 1 and expected in done.stderr, done.stderr
+        assert done.returncode == 2 and expected in done.stderr, done.stderr
     assert not (tmp_path / "demos.h5").exists()
 
 

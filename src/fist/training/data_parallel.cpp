@@ -63,8 +63,13 @@ bool is_loopback(const std::string& host) {
 // made 0700, and refused unless it is a real directory of this user that no one else can enter
 // (another user's folder or link there could read or plant the rendezvous).
 std::string private_rendezvous_dir() {
+  // $XDG_RUNTIME_DIR only where it exists and is this user's: a scheduler (sbatch, sudo, cron) may
+  // pass on a variable whose folder exists on the submitting host only.
   const std::string runtime = variable("XDG_RUNTIME_DIR");
-  const std::string dir = !runtime.empty() ? runtime + "/fist" : "/tmp/fist-" + std::to_string(::geteuid());
+  struct stat runtime_stat {};
+  const bool runtime_usable = !runtime.empty() && ::stat(runtime.c_str(), &runtime_stat) == 0 &&
+                              S_ISDIR(runtime_stat.st_mode) && runtime_stat.st_uid == ::geteuid();
+  const std::string dir = runtime_usable ? runtime + "/fist" : "/tmp/fist-" + std::to_string(::geteuid());
   if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST)
     throw Error("data-parallel training: cannot create the rendezvous folder " + dir + ": " + std::strerror(errno));
   struct stat st {};
@@ -76,13 +81,16 @@ std::string private_rendezvous_dir() {
 
 // Holds a shared lock on the rendezvous file's lock for the process's part in the run. The first
 // process to come takes it exclusively first: with nobody else holding it, no live run uses the
-// rendezvous file, and one that a killed run left behind is removed (it would hold that run's
-// addresses). The kernel drops the lock when the process ends, however it ends.
+// rendezvous file, and what a killed or finished run left behind is removed (the store would hold
+// that run's addresses). The kernel drops the lock when the process ends, however it ends.
 int join_rendezvous_file(const std::string& store_path) {
   const std::string lock_path = store_path + ".lock";
   const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
   if (fd < 0) throw Error("data-parallel training: cannot open " + lock_path + ": " + std::strerror(errno));
-  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) std::remove(store_path.c_str());
+  if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+    std::remove(store_path.c_str());
+    std::remove((store_path + ".members").c_str());
+  }
   while (::flock(fd, LOCK_SH) != 0) {
     if (errno == EINTR) continue;
     const int e = errno;
@@ -90,6 +98,29 @@ int join_rendezvous_file(const std::string& store_path) {
     throw Error("data-parallel training: cannot lock " + lock_path + ": " + std::strerror(e));
   }
   return fd;
+}
+
+// Counts this process into the run of the rendezvous file (its ".members" file, under a lock of
+// its own) and returns how many have joined: more than the world size means a second run shares
+// the port (a TCP store refuses a second server on a port; a file takes anyone).
+int64_t join_members(const std::string& store_path) {
+  const std::string path = store_path + ".members";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+  if (fd < 0 || ::flock(fd, LOCK_EX) != 0) {
+    const int e = errno;
+    if (fd >= 0) ::close(fd);
+    throw Error("data-parallel training: cannot open and lock " + path + ": " + std::strerror(e));
+  }
+  char text[32] = {0};
+  const ssize_t got = ::pread(fd, text, sizeof text - 1, 0);
+  const int64_t count = (got > 0 ? std::strtoll(text, nullptr, 10) : 0) + 1;
+  const std::string updated = std::to_string(count) + "\n";
+  const bool written = ::ftruncate(fd, 0) == 0 &&
+                       ::pwrite(fd, updated.data(), updated.size(), 0) == static_cast<ssize_t>(updated.size());
+  const int e = errno;
+  ::close(fd);
+  if (!written) throw Error("data-parallel training: cannot write " + path + ": " + std::strerror(e));
+  return count;
 }
 
 // y = sum over processes of x; the gradient of x is the sum over processes of y's gradients
@@ -164,6 +195,10 @@ DataParallel::DataParallel(const DataParallelSettings& settings) : settings_(set
       const std::string path = private_rendezvous_dir() + "/rendezvous-" + std::to_string(settings.master_port);
       where = path;
       group_->rendezvous_lock = join_rendezvous_file(path);
+      if (join_members(path) > settings.world_size)
+        throw Error("data-parallel training (" + who + "): another run on this host uses MASTER_PORT " +
+                    std::to_string(settings.master_port) + " (its processes share " + path +
+                    "); give this run another MASTER_PORT");
       group_->store = c10::make_intrusive<c10d::FileStore>(path, settings.world_size);
       group_->store->setTimeout(rendezvous_timeout);
     } else {
@@ -211,8 +246,8 @@ void DataParallel::run_collective(const char* what, const std::function<void()>&
 
 void DataParallel::fail(const char* what, const std::string& reason) {
   // Which ranks still answer: each one that sees the failure says so in the store; those that
-  // have not within a few seconds are named. Rank 0 serves the store, so when it is gone the
-  // store is too.
+  // have not within a few seconds are named. Across hosts rank 0 serves the TCP store, so when it
+  // is gone the store is too; the one-host file store stays.
   const int world = settings_.world_size, me = settings_.rank;
   std::string gone, note;
   try {

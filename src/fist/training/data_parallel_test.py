@@ -22,8 +22,8 @@ def free_port():
         return s.getsockname()[1]
 
 
-def start_ranks(args, world=2, extra_env=None):
-    port = free_port()
+def start_ranks(args, world=2, extra_env=None, port=None):
+    port = port or free_port()
     procs = []
     for rank in range(world):
         env = dict(os.environ, RANK=str(rank), LOCAL_RANK=str(rank), WORLD_SIZE=str(world),
@@ -169,6 +169,20 @@ def test_a_one_host_run_listens_on_loopback_only(tmp_path, data):
     assert not outside, f"sockets reachable from other hosts: {outside}"
     assert all(s[2] != procs[0].master_port for s in seen), "the rendezvous listens on MASTER_PORT"
     assert (tmp_path / "run" / "model.pt").is_file()
+
+
+def test_a_second_run_on_the_port_of_a_live_one_is_refused_and_the_first_goes_on(tmp_path, data):
+    first = start_ranks(["train", "skills", "--data", data, "--steps", 200, "--batch", 64, "--quiet", "--out",
+                         tmp_path / "first"])
+    wait_for(tmp_path / "first" / "config.json", 60)  # rank 0 has met the others
+    second = start_ranks(["train", "skills", "--data", data, "--steps", 2, "--batch", 64, "--quiet", "--out",
+                          tmp_path / "second"], port=first[0].master_port)
+    for p in second:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode != 0
+        assert f"another run on this host uses MASTER_PORT {first[0].master_port}" in err, err
+    finish(first)
+    assert (tmp_path / "first" / "model.pt").is_file() and not (tmp_path / "second" / "model.pt").exists()
 
 
 def test_a_slurm_steps_variables_stand_in_for_rank_and_world_size(tmp_path, data):

@@ -47,7 +47,8 @@ def weights(path):
 
 
 def test_a_checkpoint_that_cannot_be_written_keeps_the_old_one_and_a_rerun_resumes(tmp_path, data):
-    args = ["train", "skills", "--data", data, "--steps", 30, "--batch", 64, "--checkpoint-every", 5, "--quiet"]
+    # Long enough that the run is killed at one of its first checkpoints with many still to write.
+    args = ["train", "skills", "--data", data, "--steps", 300, "--batch", 64, "--checkpoint-every", 5, "--quiet"]
     whole = run(args + ["--out", tmp_path / "whole"])
     assert whole.returncode == 0, whole.stderr
 

@@ -61,7 +61,7 @@ size_t task_index(const std::string& variant) {
     if (variant == "task" + std::to_string(t + 1)) return t;
   std::string known;
   for (size_t t = 0; t < paper.size(); ++t) known += (t ? ", task" : "task") + std::to_string(t + 1);
-  throw Error("unknown Kitchen task '" + variant + "' (expected one of: " + known + ")");
+  throw UsageError("unknown Kitchen task '" + variant + "' (expected one of: " + known + ")");
 }
 
 class KitchenPipelineTask final : public Task {
