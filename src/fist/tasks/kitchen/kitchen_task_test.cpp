@@ -58,6 +58,21 @@ class StillPolicy final : public BatchPolicy {
 
 // Each evaluation episode draws its own observation noise: the runs of the one start differ, and
 // an episode is the same whether it ran alone, in a batch, or on several stepping threads.
+// A task is named by its variant (task1), its number (1) or its sub-tasks, on every command.
+TEST(KitchenTask, ATaskIsNamedByItsVariantNumberOrName) {
+  const auto task = make_kitchen_task(tiny_config());
+  const auto& paper = kitchen_paper_tasks();
+  for (size_t t = 0; t < paper.size(); ++t) {
+    const std::string variant = "task" + std::to_string(t + 1);
+    EXPECT_EQ(task->variant_named(variant), variant);
+    EXPECT_EQ(task->variant_named(std::to_string(t + 1)), variant);
+    EXPECT_EQ(task->variant_named(paper[t].name), variant);
+    EXPECT_EQ(&kitchen_paper_task(variant), &paper[t]);  // fist kitchen expert --task
+  }
+  expect_error([&] { task->variant_named("5"); }, {"'5'", "1 or task1"});
+  EXPECT_THROW(task->variant_named("task0"), UsageError);
+}
+
 TEST(KitchenTask, EpisodesDrawTheirOwnNoiseWhateverTheBatchAndThreads) {
   KITCHEN_MODEL_OR_SKIP(model);
   const auto task = make_kitchen_task(tiny_config());
