@@ -1,8 +1,10 @@
 #pragma once
-// The episodes an evaluation wrote to its eval.json, for tests that check a reproduction's summary
-// against them (include from *_test.cpp files only: it needs GoogleTest).
+// What a reproduction wrote, for tests that check it: the episodes of an evaluation's eval.json
+// (against which its summary is checked) and a stage's recorded model config (include from
+// *_test.cpp files only: it needs GoogleTest).
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -50,6 +52,17 @@ inline void expect_summary_of_episodes(const EvaluationSummary& summary, const s
   int count = 0;
   for (const auto& [start, ok] : solved) count += ok ? 1 : 0;
   EXPECT_EQ(summary.solved_starts, count);
+}
+
+// The model config recorded in the config.json of the one stage directory "<kind>-<key>" under
+// `variant_dir`.
+inline nlohmann::json model_config_of_stage(const std::string& variant_dir, const std::string& kind) {
+  std::vector<std::string> found;
+  for (const auto& entry : std::filesystem::directory_iterator(variant_dir))
+    if (entry.path().filename().string().rfind(kind + "-", 0) == 0) found.push_back(entry.path().string());
+  EXPECT_EQ(found.size(), 1u) << kind << " stages under " << variant_dir;
+  if (found.empty()) return nlohmann::json::object();
+  return nlohmann::json::parse(read_text_file(found.front() + "/config.json")).at("model");
 }
 
 }  // namespace fist

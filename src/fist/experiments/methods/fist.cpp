@@ -227,7 +227,10 @@ Method fist_no_pretrain_method() {
   return {"fist-no-pretrain", "FIST-no-pretrain: skills and distance trained on the demos alone",
           [](MethodContext& c, int64_t max_batch) {
             SkillTrainingConfig skills = c.skill_finetune_config();  // 50 epochs over the demos' windows
-            skills.model = SkillModelConfig::maze(c.demos().observation_dim(), c.demos().action_dim());
+            // The task's own model (the Kitchen's E 128, 5 decoder blocks, beta 5e-4; AntMaze's Z 32,
+            // beta 1e-3), as FIST's pretraining has it, without SPiRL's prior, which nothing here reads.
+            skills.model = c.skill_pretraining_config().model;
+            skills.model.with_state_prior = false;
             // From scratch at batch 128, RAdam's first steps (plain momentum steps before its variance
             // estimate is trusted) blew the inverse model's NLL up to NaN by step 5; Adam's normalised
             // steps train it (300 steps on the Left demos: inverse NLL 13.9 with Adam, 35.1 with RAdam).
@@ -254,7 +257,9 @@ OneDemoSkills finetune_skills_on_one_demo(MethodContext& c) {
   tune.optimizer = "adam";
   const std::string pre = c.pretrained_skills().model_path;
   out.model_path = c.stage("skill fine-tuning on one demo", [&] {
-                      return train_skills(out.demo, tune, c.stage_dir("skills_one_shot", to_json(tune), pre), pre);
+                      // Keyed by the demos too: the first demo is theirs.
+                      return train_skills(out.demo, tune, c.finetune_stage_dir("skills_one_shot", to_json(tune), pre),
+                                          pre);
                     }).model_path;
   return out;
 }
@@ -266,7 +271,8 @@ Method fist_one_shot_method() {
             const DistanceTrainingConfig dtune = c.distance_finetune_config();
             const std::string dpre = c.pretrained_distance().model_path;
             const TrainingResult d = c.stage("distance fine-tuning on one demo", [&] {
-              return train_distance(c.data(), &s.demo, dtune, c.stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
+              return train_distance(c.data(), &s.demo, dtune,
+                                    c.finetune_stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
             });
             return std::unique_ptr<BatchPolicy>(
                 make_skill_policy(s.model_path, d.model_path, s.demo, batch_options(c, max_batch)));

@@ -39,7 +39,7 @@ Method spirl_prior_finetune_method() {
             tune.finetune = "inverse";  // the priors only; the same stage as --finetune inverse
             const std::string pre = c.pretrained_skills().model_path;
             const TrainingResult f = c.stage("skill fine-tuning (priors only)", [&] {
-              return train_skills(c.demos(), tune, c.stage_dir("skills_finetuned", to_json(tune), pre), pre);
+              return train_skills(c.demos(), tune, c.finetune_stage_dir("skills_finetuned", to_json(tune), pre), pre);
             });
             return std::unique_ptr<BatchPolicy>(
                 make_skill_policy(f.model_path, "", c.demos(), spirl_options(SkillSource::StatePrior, max_batch)));

@@ -41,8 +41,14 @@ ReproductionOptions smoke_options(const Task& task, const std::string& variant, 
 // the episodes recorded: each one's length its steps when it succeeded and the cap when it did not.
 TEST(AntMazeTask, RunsEveryStageEndToEnd) {
   const auto task = make_antmaze_task(tiny_config());
-  const ReproductionOptions o = smoke_options(*task, "right", "antmaze_smoke");
+  ReproductionOptions o = smoke_options(*task, "right", "antmaze_smoke");
+  o.methods = {"fist", "fist-no-pretrain"};
   const VariantResult r = reproduce_variant(*task, o);
+  // FIST-no-pretrain trains AntMaze's own skill model (Z 32, beta 1e-3), as FIST's pretraining does.
+  const auto model = model_config_of_stage(r.directory, "skills_demos_only");
+  EXPECT_EQ(model.at("latent_dim"), 32);
+  EXPECT_DOUBLE_EQ(model.at("beta").get<double>(), 1e-3);
+  EXPECT_EQ(model.at("state_dim"), 29);
   for (const char* f : {"data.h5", "demos.h5", "result.json", "fist/seed0/eval.json", "fist/seed0/rollouts.png"})
     EXPECT_TRUE(std::filesystem::exists(r.directory + "/" + f)) << f;
   const MethodResult* fist = r.find("fist");

@@ -160,11 +160,19 @@ TEST(KitchenTask, RunsTaskOneEndToEnd) {
   KITCHEN_MODEL_OR_SKIP(model);
   const auto task = make_kitchen_task(tiny_config());
   ReproductionOptions o = smoke_options(*task, "kitchen_smoke");
-  o.methods = {"fist", "goal-bc"};
+  o.methods = {"fist", "goal-bc", "fist-no-pretrain"};
   const VariantResult r = reproduce_variant(*task, o);
+  // FIST-no-pretrain trains the Kitchen's own skill model (E 128, 5 decoder blocks, beta 5e-4), as
+  // FIST's pretraining does, not the mazes'.
+  const auto no_pretrain = model_config_of_stage(r.directory, "skills_demos_only");
+  EXPECT_EQ(no_pretrain.at("encoder_embed"), 128);
+  EXPECT_EQ(no_pretrain.at("decoder_blocks"), 5);
+  EXPECT_DOUBLE_EQ(no_pretrain.at("beta").get<double>(), 5e-4);
+  EXPECT_EQ(no_pretrain.at("state_dim"), 60);
+  EXPECT_EQ(no_pretrain.at("with_state_prior"), false);
   for (const char* f : {"data.h5", "demos.h5", "result.json", "fist/seed0/eval.json", "fist/seed0/rollouts.png"})
     EXPECT_TRUE(std::filesystem::exists(r.directory + "/" + f)) << f;
-  for (const char* name : {"fist", "goal-bc"}) {
+  for (const char* name : {"fist", "goal-bc", "fist-no-pretrain"}) {
     const MethodResult* method = r.find(name);
     ASSERT_NE(method, nullptr) << name;
     EXPECT_EQ(method->per_seed.front().at(0).episodes, 2) << name;  // one start (the reset), 2 runs

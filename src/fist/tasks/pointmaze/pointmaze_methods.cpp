@@ -59,7 +59,8 @@ Method fist_noisy_data_method(const PointMazeTaskConfig& task) {
             });
             const SkillTrainingConfig tune = c.skill_finetune_config();
             const TrainingResult f = c.stage("skill fine-tuning (noisy pretraining)", [&] {
-              return train_skills(c.demos(), tune, c.stage_dir("skills_noisy_finetuned", to_json(tune), p.model_path),
+              return train_skills(c.demos(), tune,
+                                  c.finetune_stage_dir("skills_noisy_finetuned", to_json(tune), p.model_path),
                                   p.model_path);
             });
             FistPolicyOptions po;

@@ -4,8 +4,12 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <set>
+#include <string>
 
+#include "fist/data/hdf5_io.h"
 #include "fist/experiments/reproduction.h"
+#include "fist/tasks/pointmaze/maze_data.h"
 #include "fist/tasks/pointmaze/pointmaze_task.h"
 #include "fist/common/test_support.h"
 
@@ -88,6 +92,64 @@ TEST(PointMazeMethods, EveryMethodBeatsStandingStillOnATinyMaze) {
   for (const auto& s : r.stages) pretraining_runs += s.stage == "skill pretraining";
   EXPECT_EQ(pretraining_runs, 1);  // shared by every method
   std::filesystem::remove_all(o.work_dir);
+}
+
+// The stages that train on the demos are keyed by them: a run with a demo file of the user's in a
+// work directory that already holds a run on the generated demos trains its own stages (before,
+// four such stages left the demos out of their key, so the trainer refused the second run), and
+// both runs' results stand.
+TEST(PointMazeMethods, EveryMethodThatTrainsOnTheDemosTrainsAnewOnAUsersDemoFile) {
+  namespace fs = std::filesystem;
+  const auto task = make_pointmaze_task(tiny_config());
+  ReproductionOptions o;
+  o.variant = "corner";
+  o.budget = tiny_budget();
+  o.budget.finetune_epochs = 2;
+  o.budget.eval_starts = 1;
+  o.budget.eval_runs = 1;
+  o.work_dir = test_path("tiny_demo_files");
+  o.progress = false;
+  o.seeds = 1;
+  o.methods = {"fist", "spirl-prior-ft", "fist-one-shot", "spirl-one-shot", "fist-no-pretrain", "fist-noisy-data",
+               "bc", "goal-bc"};
+  const auto generated = reproduce_variant(*task, o);
+
+  MazeDemoConfig other;
+  other.count = 3;
+  other.seed = 7;
+  const std::string demo_file = test_path("my_demos.h5");
+  write_d4rl(demo_file, generate_maze_demos(tiny_config().maze, {3, 5}, other));
+  o.demos_file = demo_file;
+  const auto mine = reproduce_variant(*task, o);
+
+  ASSERT_NE(mine.directory, generated.directory);
+  for (const auto& name : o.methods) {
+    ASSERT_NE(generated.find(name), nullptr) << name;
+    ASSERT_NE(mine.find(name), nullptr) << name;
+  }
+  // Every stage that trains on the demos ran again (none came from the first run's cache; a stage
+  // two methods share is trained by the first and read by the second), and each kind of stage now
+  // has one directory per demo set.
+  std::set<std::string> seen;
+  for (const auto& s : mine.stages)
+    if ((s.stage.find("fine-tuning") != std::string::npos || s.stage.find("demos alone") != std::string::npos ||
+         s.stage.find("one demo") != std::string::npos) &&
+        seen.insert(s.stage).second)
+      EXPECT_FALSE(s.cached) << s.stage;
+  EXPECT_GE(seen.size(), 8u);
+  const std::string variant_dir = fs::path(generated.directory).string();
+  for (const char* kind : {"skills_finetuned", "skills_one_shot", "distance_one_shot", "skills_noisy_finetuned",
+                           "skills_demos_only", "distance_demos_only", "distance_finetuned"}) {
+    int dirs = 0;
+    for (const auto& entry : fs::directory_iterator(variant_dir))
+      dirs += entry.path().filename().string().rfind(std::string(kind) + "-", 0) == 0;
+    // skills_finetuned: FIST's and SPiRL-prior-FT's (settings differ), for each demo set.
+    EXPECT_EQ(dirs, std::string(kind) == "skills_finetuned" ? 4 : 2) << kind;
+  }
+  // The first run's results are still where they were.
+  EXPECT_TRUE(fs::exists(generated.directory + "/result.json"));
+  EXPECT_TRUE(fs::exists(mine.directory + "/result.json"));
+  fs::remove_all(o.work_dir);
 }
 
 }  // namespace fist
