@@ -8,14 +8,15 @@
 namespace fist {
 
 FistNetworks load_fist_networks(const std::string& skills_path, const std::string& distance_path) {
-  auto model = load_skill_model(skills_path);
+  SkillModelInfo info;
+  auto model = load_skill_model(skills_path, &info);
   DistanceModel distance{nullptr};
   if (!distance_path.empty()) {
     distance = load_distance_model(distance_path);
     check_distance_fits_skills(distance->config().state_dim, distance_path, model->config().state_dim, skills_path);
   }
   FistNetworks networks = export_fist_networks(*model, distance ? distance.get() : nullptr);
-  networks.horizon = read_skill_model_info(skills_path).horizon;
+  networks.horizon = info.horizon;
   return networks;
 }
 

@@ -256,9 +256,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
         throw UsageError("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
       anywhere->set_plan_lead(static_cast<float>(args.number("plan-lead")), static_cast<float>(args.number("plan-lead-max")));
       if (!args.str("plan-trace").empty()) {
-        const std::filesystem::path trace_path(args.str("plan-trace"));
-        if (trace_path.has_parent_path()) std::filesystem::create_directories(trace_path.parent_path());
-        trace.reset(std::fopen(trace_path.c_str(), "w"));
+        trace.reset(std::fopen(args.str("plan-trace").c_str(), "w"));  // its folder was made above
         if (!trace) throw Error("--plan-trace " + args.str("plan-trace") + ": cannot write (" + std::strerror(errno) + ")");
         anywhere->trace_to(trace.get());
       }

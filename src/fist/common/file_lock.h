@@ -1,7 +1,8 @@
 #pragma once
-// An exclusive lock between processes, held for an object's life (flock on a lock file): two runs
-// that need the same cached stage, such as the seeds of `fist reproduce --jobs`, train it once,
-// the second waiting for the first and then reading its result. The kernel drops the lock when
+// An exclusive lock between processes, and between threads (each lock opens the file anew), held
+// for an object's life (flock on a lock file): two runs that need the same cached stage, such as
+// the seeds of `fist reproduce --jobs`, train it once, the second waiting for the first and then
+// reading its result. The kernel drops the lock when
 // the holder exits, killed or not, so a stale lock file never blocks a rerun.
 #include <string>
 

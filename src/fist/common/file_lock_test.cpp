@@ -18,8 +18,6 @@
 namespace fist {
 namespace {
 
-std::string temp_path(const std::string& name) { return test_path(name); }
-
 // Another process locking `path` with util-linux's flock(1): a child of this one must exec, or it
 // would share (and keep) this process's own lock.
 pid_t start_flock(const std::string& path, bool wait) {
@@ -44,7 +42,7 @@ int exit_status(pid_t child) {
 bool another_process_can_lock(const std::string& path) { return exit_status(start_flock(path, false)) == 0; }
 
 TEST(FileLock, KeepsOtherProcessesOutWhileHeld) {
-  const std::string path = temp_path("held.lock");
+  const std::string path = test_path("held.lock");
   std::optional<FileLock> lock(std::in_place, path);
   EXPECT_FALSE(another_process_can_lock(path));
   lock.reset();
@@ -66,7 +64,7 @@ bool waits_for_a_lock(pid_t pid) {
 }
 
 TEST(FileLock, AnotherProcessWaitsUntilItIsReleased) {
-  const std::string path = temp_path("wait.lock");
+  const std::string path = test_path("wait.lock");
   std::optional<FileLock> lock(std::in_place, path);
   const pid_t child = start_flock(path, true);
   // The other process is seen blocked on the lock (not merely slow to start: on a loaded machine a
@@ -84,10 +82,10 @@ TEST(FileLock, AnotherProcessWaitsUntilItIsReleased) {
 }
 
 TEST(FileLock, CreatesMissingFoldersAndNamesAFileItCannotCreate) {
-  const std::string nested = temp_path("a/b/c.lock");
+  const std::string nested = test_path("a/b/c.lock");
   { const FileLock lock(nested); }
   EXPECT_TRUE(std::filesystem::exists(nested));
-  const std::string file = temp_path("plain_file");
+  const std::string file = test_path("plain_file");
   std::ofstream(file) << "x";
   expect_error([&] { const FileLock lock(file + "/x.lock"); }, {file + "/x.lock"});
 }

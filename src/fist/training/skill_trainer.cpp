@@ -102,8 +102,9 @@ Json info_json(const SkillTrainingConfig& config, int64_t steps, const std::stri
 
 }  // namespace
 
-SkillModelInfo read_skill_model_info(const std::string& model_path) {
-  auto file = open_model_file(model_path, kModelKind);
+namespace {
+
+SkillModelInfo info_of(const ModelFile& file, const std::string& model_path) {
   SkillModelInfo info;
   info.model = skill_model_config_from_json(file.config_json, model_path + " (model config)");
   try {
@@ -116,13 +117,20 @@ SkillModelInfo read_skill_model_info(const std::string& model_path) {
   return info;
 }
 
-SkillModel load_skill_model(const std::string& model_path) {
+}  // namespace
+
+SkillModelInfo read_skill_model_info(const std::string& model_path) {
+  return info_of(open_model_file(model_path, kModelKind), model_path);
+}
+
+SkillModel load_skill_model(const std::string& model_path, SkillModelInfo* info) {
   auto file = open_model_file(model_path, kModelKind);
-  const auto config = skill_model_config_from_json(file.config_json, model_path + " (model config)");
+  SkillModelInfo read = info_of(file, model_path);
   TorchRngGuard keep_caller_stream;  // construction draws initial weights: leave the caller's stream alone
-  SkillModel model(config);
+  SkillModel model(read.model);
   load_model_weights(file, model_path, *model);
   model->eval();
+  if (info) *info = std::move(read);
   return model;
 }
 

@@ -47,9 +47,6 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& conf
 TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& config, const std::string& out_dir,
                             const std::string& init_model, const TrainingHooks& hooks);
 
-// Loads a model.pt written by train_skills: eval mode, ready for inference.
-SkillModel load_skill_model(const std::string& model_path);
-
 // What a skill model.pt records beside the weights.
 struct SkillModelInfo {
   SkillModelConfig model;
@@ -57,5 +54,9 @@ struct SkillModelInfo {
   int64_t steps = 0;     // training steps behind it
 };
 SkillModelInfo read_skill_model_info(const std::string& model_path);
+
+// Loads a model.pt written by train_skills: eval mode, ready for inference; `info`, when given,
+// receives what the file records beside the weights (read from the same opening of the file).
+SkillModel load_skill_model(const std::string& model_path, SkillModelInfo* info = nullptr);
 
 }  // namespace fist

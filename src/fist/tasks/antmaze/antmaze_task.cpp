@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <mutex>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -223,9 +222,9 @@ class AntMazeTask final : public Task {
                         const std::string& shared_dir) const override {
     const std::string dir = keyed_dir(shared_dir + "/antmaze_data", dataset_settings(variant, budget, seed));
     {
-      // Threads of this process, and other processes on this work directory (other variants' runs,
-      // --jobs workers), make the shared data once.
-      std::lock_guard<std::mutex> lock(data_mutex_);
+      // Other processes on this work directory (other variants' runs, --jobs workers) and other
+      // threads of this one make the shared data once: each FileLock opens the file anew, so
+      // threads wait on each other as processes do.
       const FileLock file_lock(dir + ".lock", "waiting for another process making the AntMaze data in " + dir);
       if (!std::filesystem::exists(dir + "/summary.json")) {
         AntMazeDataConfig c = dataset_config(budget, seed);
@@ -340,7 +339,6 @@ class AntMazeTask final : public Task {
   }
 
   AntMazeTaskConfig config_;
-  mutable std::mutex data_mutex_;
 };
 
 EvaluationScene AntMazeTask::scene(const std::string& variant, const std::map<std::string, std::string>& options) const {

@@ -168,9 +168,9 @@ class KitchenPipelineTask final : public Task {
     const std::string dir = keyed_dir(shared_dir + "/kitchen_data", settings);
     {
       // The directory is named by the settings; summary.json is written last (atomically).
-      // Threads of this process, and other processes on this work directory (other tasks' runs,
-      // --jobs workers), make the shared data once.
-      std::lock_guard<std::mutex> lock(data_mutex_);
+      // Other processes on this work directory (other tasks' runs, --jobs workers) and other
+      // threads of this one make the shared data once: each FileLock opens the file anew, so
+      // threads wait on each other as processes do.
       const FileLock file_lock(dir + ".lock", "waiting for another process making the Kitchen data in " + dir);
       if (!std::filesystem::exists(dir + "/summary.json")) {
         KitchenDatasetConfig c = dataset_config(budget, seed);
@@ -359,7 +359,7 @@ class KitchenPipelineTask final : public Task {
   }
 
   KitchenTaskConfig config_;
-  mutable std::mutex model_mutex_, data_mutex_;
+  mutable std::mutex model_mutex_;
   mutable std::shared_ptr<const KitchenModel> model_;
 };
 
