@@ -118,6 +118,18 @@ function(fist_layer layer)
 endfunction()
 
 fist_layer(common DEPS nlohmann_json::nlohmann_json)
+# The source's version, regenerated at every build (a commit changes it without reconfiguring).
+set(FIST_SOURCE_VERSION_FILE ${CMAKE_BINARY_DIR}/generated/source_version.cpp)
+add_custom_target(fist_source_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DRELEASE=${PROJECT_VERSION}
+          -DOUT=${FIST_SOURCE_VERSION_FILE} -P ${CMAKE_SOURCE_DIR}/cmake/source_version.cmake
+  BYPRODUCTS ${FIST_SOURCE_VERSION_FILE}
+  COMMENT "Recording the source version")
+target_sources(fist_common PRIVATE ${FIST_SOURCE_VERSION_FILE})
+set_source_files_properties(${FIST_SOURCE_VERSION_FILE} TARGET_DIRECTORY fist_common PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+add_dependencies(fist_common fist_source_version)
+target_compile_definitions(fist_common PRIVATE FIST_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+target_link_libraries(fist_common PUBLIC ${CMAKE_DL_LIBS})
 fist_layer(data DEPS fist_common hdf5::hdf5)
 fist_layer(envs DEPS fist_common mujoco::mujoco)
 fist_layer(models DEPS fist_common ${TORCH_LIBRARIES})
@@ -127,7 +139,6 @@ fist_layer(evaluation DEPS fist_envs fist_agents PkgConfig::CAIRO)
 fist_layer(experiments DEPS fist_evaluation)
 fist_layer(tasks DEPS fist_experiments mujoco::mujoco PkgConfig::CAIRO PkgConfig::OSMESA)
 fist_layer(cli DEPS fist_tasks)
-target_compile_definitions(fist_cli PRIVATE FIST_VERSION="${PROJECT_VERSION}")
 # The Python module is the layer above the command line (its sources are built as the module).
 set(FIST_PYTHON_DIR ${CMAKE_SOURCE_DIR}/src/fist/python)
 

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "fist/common/build_info.h"
 #include "fist/common/error.h"
 
 namespace fist::cli {
@@ -27,7 +28,8 @@ int dispatch(const std::string& prefix, const std::vector<Subcommand>& subcomman
 }
 
 static int version_command(const Argv&) {
-  std::printf("fist %s\n", FIST_VERSION);
+  const BuildInfo& b = build_info();
+  std::printf("fist %s\nbuild type: %s\nBLAS: %s\n", b.version.c_str(), b.build_type.c_str(), b.blas.c_str());
   return 0;
 }
 

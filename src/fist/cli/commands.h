@@ -2,8 +2,11 @@
 // The `fist` command table. Each command group lives in its own file (maze_commands.cpp,
 // dataset_commands.cpp, ...) and takes the arguments after its name.
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "fist/experiments/results.h"
 
 namespace fist::cli {
 
@@ -18,6 +21,12 @@ int finetune_command(const Argv& argv);
 int reproduce_command(const Argv& argv);
 int evaluate_command(const Argv& argv);
 int report_command(const Argv& argv);
+
+// `fist reproduce <task> argv...` and `fist evaluate <task> argv...` as functions, for the Python
+// module: the results of every variant run, and the path of the eval.json written (nullopt after
+// --help). They print and write what the commands do.
+std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv& argv);
+std::optional<std::string> evaluate(const Task& task, const Argv& argv);
 
 // Runs `fist argv...`; returns the process exit code. Errors are printed, never thrown.
 int run(int argc, char** argv);

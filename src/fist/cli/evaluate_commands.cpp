@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
-#include "fist/agents/from_anywhere_policy.h"
-#include "fist/agents/load_networks.h"
+#include "fist/agents/build_policy.h"
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
@@ -44,18 +44,119 @@ void write_graph_nodes(const ReplayGraph& graph, const std::string& path) {
   write_text_atomically(path, csv.str());
 }
 
-int evaluate_task(const Task& task, const Argv& argv) {
+// The flag of a policy spec's key, for errors about a policy given by flags.
+std::string flag_of(const std::string& key) {
+  if (key == "skills") return "--skills";
+  if (key == "distance_model") return "--distance-model";
+  if (key == "plan.data") return "--plan-data";
+  if (key == "plan.skills") return "--plan-skills";
+  return key;
+}
+
+// `spec` with the policy flags applied: every one (a policy given by flags), or only those given
+// on the command line (overrides of a --policy file). Checks each value as it is read.
+PolicySpec with_policy_flags(PolicySpec spec, const Args& args, bool only_given) {
+  const auto use = [&](const char* flag) { return !only_given || args.given(flag); };
+  if (use("skills")) spec.skills = args.str("skills");
+  if (use("distance-model")) spec.distance_model = args.str("distance-model");
+  if (use("lookup")) {
+    const std::string lookup = args.str("lookup");
+    if (lookup != "learned" && lookup != "euclidean")
+      throw UsageError("--lookup must be learned or euclidean, got '" + lookup + "'");
+    spec.lookup = lookup_distance_named(lookup);
+  }
+  if (use("lookup-dims")) spec.lookup_dims = args.integer("lookup-dims");
+  if (use("z-from")) {
+    try {
+      spec.z_from = skill_source_named(args.str("z-from"));
+    } catch (const Error& e) {
+      throw UsageError(std::string("--z-from ") + e.what());
+    }
+  }
+  if (use("horizon")) {
+    spec.horizon = args.str("horizon").empty() ? 0 : args.integer("horizon");
+    if (args.given("horizon") && spec.horizon < 1)
+      throw UsageError("--horizon must be at least 1, got " + args.str("horizon"));
+  }
+  if (use("reselect")) spec.reselect_every = static_cast<int>(args.integer("reselect"));
+  if (args.is_set("mean-z")) spec.sample_z = false;
+  if (args.is_set("half-weights")) spec.half_weights = true;
+  if (!only_given) {
+    if (spec.lookup_dims != 0 && spec.lookup != LookupDistance::Euclidean)
+      throw UsageError("--lookup-dims needs --lookup euclidean (got --lookup " + args.str("lookup") + ")");
+    if (spec.lookup == LookupDistance::Learned && spec.z_from != SkillSource::StatePrior && spec.distance_model.empty())
+      throw UsageError("--lookup learned needs --distance-model MODEL");
+  }
+
+  // FIST from anywhere: a plan over --plan-data.
+  if (use("plan-data") && !args.str("plan-data").empty()) {
+    if (!spec.plan) spec.plan = PlanSpec{};
+    spec.plan->data = args.str("plan-data");
+  }
+  if (!spec.plan) return spec;
+  PlanSpec& p = *spec.plan;
+  if (use("plan-distance")) {
+    if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
+      throw UsageError("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
+    p.distance = lookup_distance_named(args.str("plan-distance"));
+  }
+  if (use("plan-near")) {
+    p.near = args.number("plan-near");
+    if (!(p.near >= 0)) throw UsageError("--plan-near must be at least 0, got '" + args.str("plan-near") + "'");
+  }
+  if (use("plan-lookup")) {
+    const std::string plan_lookup = args.str("plan-lookup");
+    if (plan_lookup != "progress" && plan_lookup != "nearest")
+      throw UsageError("--plan-lookup must be progress or nearest, got '" + plan_lookup + "'");
+    p.progress_lookup = plan_lookup == "progress";
+  }
+  if (use("plan-nodes")) p.nodes = args.integer("plan-nodes");
+  if (use("plan-ahead")) p.ahead = args.number("plan-ahead");
+  if (use("plan-straightness")) p.straightness = args.number("plan-straightness");
+  if (use("plan-dims")) p.dims = args.integer("plan-dims");
+  if (use("plan-link-steps")) {
+    p.link_steps = args.integer("plan-link-steps");
+    if (p.link_steps < 1) throw UsageError("--plan-link-steps must be at least 1, got '" + args.str("plan-link-steps") + "'");
+  }
+  if (use("plan-skills")) p.skills = args.str("plan-skills");
+  if (use("plan-leave")) {
+    p.leave = args.str("plan-leave").empty() ? -1.0 : args.number("plan-leave");
+    if (p.leave >= 0 && !(p.leave >= p.near))
+      throw UsageError("--plan-leave must be at least --plan-near (" + args.str("plan-near") + "), got '" +
+                       args.str("plan-leave") + "'");
+  }
+  if (use("plan-lead")) p.lead = args.number("plan-lead");
+  if (use("plan-lead-max")) p.lead_max = args.number("plan-lead-max");
+  if (!only_given) {
+    if (p.dims != 0 && p.distance != LookupDistance::Euclidean)
+      throw UsageError("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
+    if (p.distance == LookupDistance::Learned && spec.distance_model.empty())
+      throw UsageError("--plan-distance learned needs --distance-model MODEL");
+    if (p.lead > 0 && p.distance != LookupDistance::Euclidean)
+      throw UsageError("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
+  }
+  return spec;
+}
+
+}  // namespace
+
+std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
   const std::string kind = task.variant_kind();
   const Budget paper = task.budget("paper");
   Args args("fist evaluate " + task.name() + " --demos FILE --out DIR (--skills MODEL | --oracle) [options]",
             "Evaluates a policy on " + task.title() + " as the paper does: start states of a protocol, each run "
             "several times, episodes capped; writes eval.json, eval.csv and rollouts.png to --out.");
-  args.required("demos", "the demonstrations (HDF5) whose states the look-up pools")
+  args.option("demos", "", "the demonstrations (HDF5) whose states the look-up pools (default: --policy's)", "FILE")
       .required("out", "output directory")
+      .option("policy", "", "a policy spec (JSON: policy.json of fist reproduce's <method>/seed<k>/, or of an earlier "
+              "fist evaluate); the policy flags given beside it override its settings", "FILE")
       .option("skills", "", "fine-tuned skill model (model.pt from fist train skills / fist finetune)")
       .option("distance-model", "", "distance model (model.pt from fist train distance); needed for --lookup learned")
       .option("lookup", "learned", "learned (||h(s) - h(s')||^2) or euclidean")
       .option("lookup-dims", "0", "with --lookup euclidean: over the first K coordinates only (e.g. 2: a maze's x, y); 0: all")
+      .option("z-from", "inverse", "where z comes from: inverse (FIST: q(z | s, the demo state H ahead)), prior "
+              "(SPiRL: p(z | s)), prior-closest (p(z | the nearest demo state)) or prior-h-ahead (p(z | the one H "
+              "after it))")
       .option(kind, task.variants().front(), "the " + kind + " whose scene the evaluation runs in");
   for (const auto& o : task.scene_options()) args.option(o.name, "", o.help);
   // A number of starts is drawn by the first protocol that draws them; the default is the task's
@@ -115,7 +216,7 @@ int evaluate_task(const Task& task, const Argv& argv) {
       .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
       .flag("quiet", "no progress line");
-  if (!args.parse(argv)) return 0;
+  if (!args.parse(argv)) return std::nullopt;
   std::map<std::string, std::string> scene_options;
   for (const auto& o : task.scene_options())
     if (!args.str(o.name).empty()) scene_options[o.name] = args.str(o.name);
@@ -129,12 +230,27 @@ int evaluate_task(const Task& task, const Argv& argv) {
       const std::filesystem::path parent = std::filesystem::path(args.str(file)).parent_path();
       check_writable_directory(parent.empty() ? "." : parent.string(), std::string("--") + file);
     }
-  const Dataset demos = read_dataset(args.str("demos"));
+  // The policy: a spec file with the flags given beside it as overrides, or the flags alone.
+  const std::string spec_source = args.str("policy");
+  PolicySpec spec;
+  if (!args.is_set("oracle")) {
+    if (spec_source.empty() && args.str("skills").empty())
+      throw UsageError("give --skills MODEL or --policy SPEC.json (or --oracle)");
+    spec = with_policy_flags(spec_source.empty() ? PolicySpec{} : read_policy_spec(spec_source), args, !spec_source.empty());
+    check_policy_spec(spec, spec_source.empty() ? "the policy flags" : spec_source + " with the flags given");
+    if (!spec.plan && (!args.str("plan-trace").empty() || !args.str("plan-graph-csv").empty()))
+      throw UsageError("--plan-trace and --plan-graph-csv need --plan-data");
+  }
+  std::string demos_path = args.str("demos");
+  if (demos_path.empty()) demos_path = spec.demos;
+  if (demos_path.empty()) throw UsageError("give --demos FILE (or a --policy that names its demos)");
+  spec.demos = demos_path;
+  const Dataset demos = read_dataset(demos_path);
   // One environment of the scene, that every model and data file is checked against before the
   // first step (a model of another task would read and write past the arrays it is handed).
   const std::unique_ptr<Environment> probe = scene.environment();
   const std::string environment = task.title() + " " + variant;
-  check_sizes_fit("--demos " + args.str("demos"), demos.observation_dim(), demos.action_dim(), *probe, environment);
+  check_sizes_fit("--demos " + demos_path, demos.observation_dim(), demos.action_dim(), *probe, environment);
   std::string protocol = args.str("starts");
   int count = paper.eval_starts;
   if (!protocol.empty() && protocol.find_first_not_of("0123456789") == std::string::npos) {
@@ -164,105 +280,31 @@ int evaluate_task(const Task& task, const Argv& argv) {
     policy = scene.reference(batch);
     who = scene.reference_name;
   } else {
-    if (args.str("skills").empty()) throw UsageError("give --skills MODEL (or --oracle)");
-    FistPolicyOptions o;
-    o.horizon = args.str("horizon").empty() ? 0 : args.integer("horizon");
-    if (args.given("horizon") && o.horizon < 1) throw UsageError("--horizon must be at least 1, got " + args.str("horizon"));
-    o.reselect_every = static_cast<int>(args.integer("reselect"));
-    o.sample_z = !args.is_set("mean-z");
-    o.half_precision_weights = args.is_set("half-weights");
-    o.max_batch = batch;
-    const std::string lookup = args.str("lookup");
-    if (lookup != "learned" && lookup != "euclidean")
-      throw UsageError("--lookup must be learned or euclidean, got '" + lookup + "'");
-    o.distance = lookup == "learned" ? LookupDistance::Learned : LookupDistance::Euclidean;
-    o.lookup_dims = args.integer("lookup-dims");
-    if (o.lookup_dims != 0 && o.distance != LookupDistance::Euclidean)
-      throw UsageError("--lookup-dims needs --lookup euclidean (got --lookup " + lookup + ")");
-    std::string distance_path;
-    if (o.distance == LookupDistance::Learned) {
-      if (args.str("distance-model").empty()) throw UsageError("--lookup learned needs --distance-model MODEL");
-      distance_path = args.str("distance-model");
-    }
-    FistNetworks networks = load_fist_networks(args.str("skills"), distance_path);
-    check_sizes_fit("--skills " + args.str("skills"), networks.state_dim, networks.action_dim, *probe, environment);
-    const DenseNetwork distance_encoder = networks.distance_encoder;  // empty without a distance model
-    const bool has_distance = !distance_encoder.empty();
-    std::unique_ptr<FistPolicy> fist;
-    try {
-      fist = std::make_unique<FistPolicy>(std::move(networks), demos, split_episodes(demos), o);
-    } catch (const Error& e) {
-      throw Error("--skills " + args.str("skills") + ": " + e.what());
-    }
-    o.horizon = fist->options().horizon;
-    if (args.str("plan-data").empty()) {
-      if (!args.str("plan-trace").empty() || !args.str("plan-graph-csv").empty())
-        throw UsageError("--plan-trace and --plan-graph-csv need --plan-data");
-      policy = std::move(fist);
-    } else {
-      if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
-        throw UsageError("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
-      const LookupDistance plan_distance =
-          args.str("plan-distance") == "euclidean" ? LookupDistance::Euclidean : LookupDistance::Learned;
-      const double plan_near = args.number("plan-near");
-      if (!(plan_near >= 0)) throw UsageError("--plan-near must be at least 0, got '" + args.str("plan-near") + "'");
-      const std::string plan_lookup = args.str("plan-lookup");
-      if (plan_lookup != "progress" && plan_lookup != "nearest")
-        throw UsageError("--plan-lookup must be progress or nearest, got '" + plan_lookup + "'");
-      const Dataset data = read_dataset(args.str("plan-data"));
-      check_sizes_fit("--plan-data " + args.str("plan-data"), data.observation_dim(), data.action_dim(), *probe,
-                      environment);
-      ReplayGraphOptions g;
-      g.horizon = o.horizon;
-      g.max_nodes = args.integer("plan-nodes");
-      g.target_skills = args.number("plan-ahead");
-      g.straightness = args.number("plan-straightness");
-      g.seed = args.seed("seed");
-      g.euclidean_dims = args.integer("plan-dims");
-      g.link_steps = args.integer("plan-link-steps");
-      if (g.link_steps < 1) throw UsageError("--plan-link-steps must be at least 1, got '" + args.str("plan-link-steps") + "'");
-      if (g.euclidean_dims != 0 && plan_distance != LookupDistance::Euclidean)
-        throw UsageError("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
-      if (plan_distance == LookupDistance::Learned && !has_distance)
-        throw UsageError("--plan-distance learned needs --distance-model MODEL");
-      auto graph = std::make_unique<ReplayGraph>(data, split_episodes(data), demos, split_episodes(demos), plan_distance,
-                                                 distance_encoder, g, batch);
+    PolicyInputs in;
+    in.demos = &demos;
+    in.max_batch = batch;
+    in.seed = args.seed("seed");
+    in.check_sizes = [&](const std::string& what, int64_t observation_size, int64_t action_size) {
+      check_sizes_fit(what, observation_size, action_size, *probe, environment);
+    };
+    in.name_of = [&](const std::string& key) { return spec_source.empty() ? flag_of(key) : spec_source + ": " + key; };
+    BuiltPolicy built = build_policy(spec, in);
+    if (built.anywhere) {
+      const ReplayGraph& graph = built.anywhere->graph();
       std::fprintf(stderr, "plan graph: %lld nodes (%lld from the data), %lld links\n",
-                   static_cast<long long>(graph->size()), static_cast<long long>(graph->offline_nodes()),
-                   static_cast<long long>(graph->link_count()));
-      if (!args.str("plan-graph-csv").empty()) write_graph_nodes(*graph, args.str("plan-graph-csv"));
-      const float near = median_squared_distance(data, split_episodes(data), o.distance, distance_encoder, o.horizon,
-                                                 g.calibration_pairs, g.seed, o.lookup_dims);
-      const float near_squared = static_cast<float>(plan_near * plan_near) * near;
-      const double plan_leave = args.str("plan-leave").empty() ? plan_near : args.number("plan-leave");
-      if (!(plan_leave >= plan_near))
-        throw UsageError("--plan-leave must be at least --plan-near (" + args.str("plan-near") + "), got '" +
-                    args.str("plan-leave") + "'");
-      std::unique_ptr<FistPolicy> off_demo;
-      if (!args.str("plan-skills").empty()) {
-        FistNetworks plan_networks = load_fist_networks(args.str("plan-skills"), distance_path);
-        check_sizes_fit("--plan-skills " + args.str("plan-skills"), plan_networks.state_dim, plan_networks.action_dim,
-                        *probe, environment);
-        try {
-          off_demo = std::make_unique<FistPolicy>(std::move(plan_networks), demos, split_episodes(demos), o);
-        } catch (const Error& e) {
-          throw Error("--plan-skills " + args.str("plan-skills") + ": " + e.what());
-        }
-      }
-      auto anywhere = std::make_unique<FromAnywherePolicy>(std::move(fist), std::move(off_demo), std::move(graph),
-                                                           near_squared, plan_lookup == "progress");
-      anywhere->set_leave_demo_squared(static_cast<float>(plan_leave * plan_leave) * near);
-      if (args.number("plan-lead") > 0 && plan_distance != LookupDistance::Euclidean)
-        throw UsageError("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
-      anywhere->set_plan_lead(static_cast<float>(args.number("plan-lead")), static_cast<float>(args.number("plan-lead-max")));
+                   static_cast<long long>(graph.size()), static_cast<long long>(graph.offline_nodes()),
+                   static_cast<long long>(graph.link_count()));
+      if (!args.str("plan-graph-csv").empty()) write_graph_nodes(graph, args.str("plan-graph-csv"));
       if (!args.str("plan-trace").empty()) {
         trace.reset(std::fopen(args.str("plan-trace").c_str(), "w"));  // its folder was made above
         if (!trace) throw Error("--plan-trace " + args.str("plan-trace") + ": cannot write (" + std::strerror(errno) + ")");
-        anywhere->trace_to(trace.get());
+        built.anywhere->trace_to(trace.get());
       }
-      policy = std::move(anywhere);
       who = "FIST from anywhere";
     }
+    // The policy as it ran, beside its results.
+    write_text_atomically(dir + "/policy.json", to_json(built.spec));
+    policy = std::move(built.policy);
   }
   const auto metrics = task.metrics();
   Progress progress("evaluate", batch, "episodes", !args.is_set("quiet"));
@@ -284,6 +326,13 @@ int evaluate_task(const Task& task, const Argv& argv) {
   }
   std::printf("%s over %d episodes (%.0f env steps/s); written to %s\n", line.c_str(), ev.summary.episodes,
               ev.wall_seconds > 0 ? ev.env_steps / ev.wall_seconds : 0.0, dir.c_str());
+  return dir + "/eval.json";
+}
+
+namespace {
+
+int evaluate_task(const Task& task, const Argv& argv) {
+  evaluate(task, argv);
   return 0;
 }
 

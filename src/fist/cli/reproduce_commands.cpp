@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
@@ -21,10 +22,16 @@ std::string joined(const std::vector<std::string>& names, const std::string& sep
   return s;
 }
 
-std::vector<std::string> method_names(const Task& task) {
-  std::vector<std::string> names;
-  for (const auto& m : task_method_list(task)) names.push_back(m.name);
-  return names;
+// "the paper's: fist, spirl, ...; the authors' code: ...; beyond the paper: ...".
+std::string methods_by_origin(const Task& task) {
+  std::string text;
+  for (const auto origin : {MethodOrigin::Paper, MethodOrigin::Authors, MethodOrigin::BeyondThePaper}) {
+    std::vector<std::string> names;
+    for (const auto& m : task_method_list(task))
+      if (m.origin == origin) names.push_back(m.name);
+    if (!names.empty()) text += (text.empty() ? "" : "; ") + std::string(origin_label(origin)) + ": " + joined(names, ", ");
+  }
+  return text;
 }
 
 std::vector<std::string> split_list(const std::string& list) {
@@ -50,7 +57,9 @@ std::string check_finetune(const std::string& finetune) {
   return finetune;
 }
 
-int reproduce_task(const Task& task, const Argv& argv) {
+}  // namespace
+
+std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv& argv) {
   const std::string kind = task.variant_kind();
   Args args("fist reproduce " + task.name() + " [--" + kind + " " + joined(task.variants(), "|") + "|all] [--budget " +
                 joined(task.budget_names(), "|") + "] [options]",
@@ -67,7 +76,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("finetune-epochs", "",
               "epochs of skill fine-tuning over the demos' windows (default: the budget's); other epochs than the "
               "budget's keep their results in <" + kind + ">/finetune-epochs-<N>, beside the shared stages")
-      .option("methods", "fist", "comma-separated methods, or all: " + joined(method_names(task), ", "))
+      .option("methods", "fist", "comma-separated methods, or all. " + methods_by_origin(task))
       .option("seeds", "3", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
       .option("starts", "", "start states a drawn protocol draws per evaluation seed (default: the budget's)")
       .option("runs", "", "runs of every start (default: the budget's)")
@@ -79,7 +88,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
       .option("worker-result", "", "internal (set by --jobs): where a worker writes its results", "FILE")
       .flag("quiet", "no progress lines");
   for (const auto& o : task.data_options()) args.option(o.name, "", o.help);
-  if (!args.parse(argv)) return 0;
+  if (!args.parse(argv)) return std::nullopt;
   // Every process would run the whole pipeline and write the same files.
   if (const auto parallel = data_parallel_settings_from_environment(); parallel.world_size > 1)
     throw Error("fist reproduce runs as one process, but the environment makes this rank " +
@@ -150,7 +159,7 @@ int reproduce_task(const Task& task, const Argv& argv) {
     o.variant = v;
     results.push_back(reproduce_variant(task, o));
   }
-  if (!o.worker_seeds.empty()) return 0;  // the process that started this worker reports
+  if (!o.worker_seeds.empty()) return results;  // the process that started this worker reports
   const std::string md = results_markdown(task, results, with_finetune_epochs(o.budget, o.finetune_epochs));
   // results_<variant>_finetune-inverse_finetune-epochs-50.md: the results directory's own suffix.
   std::string setting = results_dir("", o.finetune, o.finetune_epochs);
@@ -161,6 +170,13 @@ int reproduce_task(const Task& task, const Argv& argv) {
   std::printf("%s\nwritten to %s (per-%s details: result.json and <method>/seed<k>/eval*.json|csv, rollouts*.png in "
               "%s/<%s>/)\n",
               md.c_str(), path.c_str(), kind.c_str(), o.work_dir.c_str(), kind.c_str());
+  return results;
+}
+
+namespace {
+
+int reproduce_task(const Task& task, const Argv& argv) {
+  reproduce(task, argv);
   return 0;
 }
 
@@ -178,7 +194,9 @@ int report_task(const Task& task, const Argv& argv) {
       .option("starts", task.report_protocol(), "the protocol the chart and the paper's checks use: " + joined(protocols, " or "))
       .option(kind + "s", "", "comma-separated " + kind + "s to report (default: every " + kind + " with a result.json)")
       .option("finetune", "all", "which runs to report: those of --finetune all (the paper) or inverse")
-      .option("finetune-epochs", "", "which runs to report: those of this --finetune-epochs (default: the budget's)");
+      .option("finetune-epochs", "", "which runs to report: those of this --finetune-epochs (default: the budget's)")
+      .flag("mixed-versions", "put results of different code versions on one page (each named there); without it "
+                              "they are refused");
   if (!args.parse(argv)) return 0;
   const Budget budget_named = task.budget(args.str("budget"));
   const int finetune_epochs = finetune_epochs_option(args, budget_named);
@@ -190,6 +208,7 @@ int report_task(const Task& task, const Argv& argv) {
   std::vector<std::string> chosen;
   for (const auto& name : split_list(args.str(kind + "s"))) chosen.push_back(task.variant_named(name));
   const auto results = read_results(task, dir, chosen, finetune, finetune_epochs);
+  check_code_versions(results, args.is_set("mixed-versions"), dir);
   std::filesystem::create_directories(out);
   render_report_png(task, results, args.str("starts"), out + "/results.png");
   // The page names the data the results were made on, as `fist reproduce` recorded it.

@@ -166,6 +166,8 @@ Rollouts run_rollouts(const EnvironmentFactory& make_env, const ScorerFactory& m
       EpisodeRecord& out = result.episodes[static_cast<size_t>(e)];
       if (ended[sb]) {
         out.steps = t;
+        const double* o = &obs[sb * static_cast<size_t>(S)];
+        out.final_observation.assign(o, o + S);
         out.metrics.assign(M, 0.0);
         scorers[sb]->finish(t, config.max_steps, out.metrics.data());
         ++finished;
@@ -264,7 +266,8 @@ void write_rollouts(const Rollouts& ev, const std::vector<MetricSpec>& metrics, 
       csv << ',' << e.metrics.at(m);
     }
     csv << '\n';
-    episodes.push_back({{"start", e.start}, {"run", e.run}, {"steps", e.steps}, {"metrics", values}});
+    episodes.push_back(
+        {{"start", e.start}, {"run", e.run}, {"steps", e.steps}, {"metrics", values}, {"final_observation", e.final_observation}});
   }
   nlohmann::json summary = nlohmann::json::object();
   for (size_t m = 0; m < metrics.size(); ++m)

@@ -32,6 +32,7 @@ struct EpisodeRecord {
   std::vector<double> metrics;        // the scorer's, in the task's metric order
   std::vector<double> observations;   // (steps + 1) x observation size, when recorded
   std::vector<double> actions;        // steps x action size, when recorded
+  std::vector<double> final_observation;  // where the episode ended (always recorded)
   bool task_done = false;             // the scorer ended it (not the cap)
 };
 

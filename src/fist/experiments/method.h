@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "fist/agents/batch_policy.h"
+#include "fist/agents/policy_spec.h"
 #include "fist/data/dataset.h"
 #include "fist/training/training_config.h"
 
@@ -48,6 +49,11 @@ class MethodContext {
   virtual SkillTrainingConfig skill_pretraining_config() const = 0;
   virtual SkillTrainingConfig skill_finetune_config() const = 0;
   virtual DistanceTrainingConfig distance_finetune_config() const = 0;
+  // The skill policy `spec` describes (agents/build_policy.h) over this context's demos, with its
+  // offline data for a plan (spec.demos and spec.plan->data are set to their files), serving up to
+  // `max_batch` episodes. The spec as built is recorded as this seed's policy.json, which
+  // `fist evaluate <task> --policy` rebuilds.
+  virtual std::unique_ptr<BatchPolicy> skill_policy(PolicySpec spec, int64_t max_batch) = 0;
   // A method-specific stage: `train` runs (timed, with a progress header) unless its result is cached.
   virtual TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) = 0;
   // A stage directory for `kind` (e.g. "bc") keyed by the hash of `settings_json` and `parent`.
@@ -69,9 +75,21 @@ struct SharedStage {
 SharedStage skill_pretraining_stage();     // MethodContext::pretrained_skills
 SharedStage distance_pretraining_stage();  // MethodContext::pretrained_distance
 
+// Where a method comes from: the paper's experiments (its tables and ablations), a configuration
+// of the authors' released code that the paper does not describe, or this project's research.
+enum class MethodOrigin { Paper, Authors, BeyondThePaper };
+// "paper", "authors", "beyond-the-paper": as result.json records it.
+const char* origin_name(MethodOrigin origin);
+// "the paper's", "the authors' code", "beyond the paper": as --help and results pages group them.
+const char* origin_label(MethodOrigin origin);
+// The origin named `name` (origin_name's); throws fist::Error naming `where` otherwise.
+MethodOrigin origin_named(const std::string& name, const std::string& where);
+
 struct Method {
   std::string name;
-  std::string description;  // one line, for --help and the results page
+  MethodOrigin origin;
+  // One line, for --help and the results page; a beyond-the-paper method's says so.
+  std::string description;
   // A policy serving up to `max_batch` episodes at once.
   std::function<std::unique_ptr<BatchPolicy>(MethodContext& context, int64_t max_batch)> make;
   // The shared stages `make` trains on first use. With seeds in several processes each process

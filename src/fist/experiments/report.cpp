@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <limits>
 
+#include <nlohmann/json.hpp>
+
 #include "fist/common/error.h"
 #include "fist/evaluation/bar_chart.h"
 
@@ -47,6 +49,35 @@ std::string solved_text(const MethodResult& m, size_t protocol) {
     starts += s.at(protocol).starts;
   }
   return std::to_string(solved) + "/" + std::to_string(starts);
+}
+
+// "the paper's", ... for an origin_name; "-" for a method of a file that records none.
+std::string origin_text(const std::string& origin) {
+  return origin.empty() ? "-" : origin_label(origin_named(origin, "origin"));
+}
+
+// The code the results came from, as result.json recorded it: one version, its build type and
+// BLAS; or, on a page of mixed versions, which methods each version made.
+std::string code_text(const std::vector<VariantResult>& results) {
+  const auto versions = code_versions(results);
+  if (versions.size() > 1) {
+    std::string text = "Code: mixed versions (`fist report --mixed-versions`):";
+    for (size_t i = 0; i < versions.size(); ++i) {
+      text += std::string(i ? ";" : "") + " `" + versions[i].first + "` made ";
+      for (size_t k = 0; k < versions[i].second.size(); ++k) text += (k ? ", " : "") + versions[i].second[k];
+    }
+    return text + ".";
+  }
+  std::vector<std::string> builds;
+  for (const auto& r : results) {
+    if (r.code.empty()) continue;
+    const auto code = nlohmann::json::parse(r.code);
+    const std::string b = code.value("build_type", "?") + " build, BLAS " + code.value("blas", "?");
+    if (std::find(builds.begin(), builds.end(), b) == builds.end()) builds.push_back(b);
+  }
+  std::string text = "Code: fist `" + versions.front().first + "`";
+  for (size_t i = 0; i < builds.size(); ++i) text += (i ? "; " : " (") + builds[i];
+  return text + (builds.empty() ? "." : ").");
 }
 
 // Whether `a` is better than `b` under `spec`.
@@ -135,13 +166,13 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
   if (has_solved) md += "; a start is solved when it succeeds in every run (all seeds' starts counted)";
   md += "; the wall time is that of the last `fist reproduce` run of the " + kind +
         ", cached stages taking no time. Per-start results: per_start.csv beside result.json, and each "
-        "method's starts.csv and rollouts picture.\n";
+        "method's starts.csv and rollouts picture.\n\n" + code_text(results) + "\n";
 
   bool several = false;
   for (const auto& r : results) several = several || r.methods.size() > 1 || r.methods.front().seeds.size() > 1;
   if (!several) return md;
-  md += "\n### Every method (mean +- std across seeds)\n\n| " + kind + " | method | seeds |";
-  rule = "|---|---|---|";
+  md += "\n### Every method (mean +- std across seeds)\n\n| " + kind + " | method | origin | seeds |";
+  rule = "|---|---|---|---|";
   for (const auto& p : protocols)
     for (const auto& m : metrics) {
       md += " " + m.label + ", " + p.label + " |";
@@ -158,7 +189,8 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
   md += " time |\n" + rule + "---|\n";
   for (const auto& r : results) {
     for (const auto& m : r.methods) {
-      md += "| " + r.variant + " | " + m.method + " | " + std::to_string(m.seeds.size()) + " |";
+      md += "| " + r.variant + " | " + m.method + " | " + origin_text(m.origin) + " | " + std::to_string(m.seeds.size()) +
+            " |";
       for (size_t p = 0; p < protocols.size(); ++p)
         for (size_t q = 0; q < metrics.size(); ++q)
           md += " " + format(m.across(p, q).mean, m.across(p, q).std, metrics[q].decimals) + " |";
@@ -168,7 +200,8 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
     }
   }
   md += "\nPaper: " + task.paper_table() + "; '-' where the paper reports no " + task.title() +
-        " number for that method. Time: what the run that produced the method's numbers spent on it, each seed's "
+        " number for that method. Origin: the paper's experiments, a configuration of the authors' released code, or "
+        "this project's research beyond the paper. Time: what the run that produced the method's numbers spent on it, each seed's "
         "training and evaluation (and any shared stage it was the first to need) added up; with --jobs, seeds ran "
         "at once, so more than the wall time.\n";
   return md;
@@ -194,6 +227,18 @@ std::vector<VariantResult> read_results(const Task& task, const std::string& bud
     throw Error(budget_dir + ": no " + results_dir("<" + task.variant_kind() + ">", finetune, finetune_epochs) +
                 "/result.json found" + again);
   return results;
+}
+
+void check_code_versions(const std::vector<VariantResult>& results, bool allow_mixed, const std::string& where) {
+  const auto versions = code_versions(results);
+  if (versions.size() < 2 || allow_mixed) return;
+  std::string listed;
+  for (const auto& [version, made] : versions)
+    listed += (listed.empty() ? "" : "; ") + ("'" + version + "' (" + made.front() +
+                                               (made.size() > 1 ? " and " + std::to_string(made.size() - 1) + " more" : "") + ")");
+  throw Error("the result.json files under " + where + " come from " + std::to_string(versions.size()) +
+              " code versions: " + listed +
+              ". Rerun the older ones with this build, or pass --mixed-versions to put them on one page, named there");
 }
 
 std::map<std::string, std::string> common_data_options(const std::vector<VariantResult>& results) {

@@ -20,6 +20,11 @@ std::vector<VariantResult> read_results(const Task& task, const std::string& bud
                                         const std::vector<std::string>& variants = {},
                                         const std::string& finetune = "all", int finetune_epochs = 0);
 
+// Throws fist::Error naming the versions (and a method each made) when `results` come from more
+// than one code version (results.h, code_versions), unless `allow_mixed`: one page, one code.
+// `where` names the folder the results were read from.
+void check_code_versions(const std::vector<VariantResult>& results, bool allow_mixed, const std::string& where);
+
 // The data options (`fist reproduce --data-...`) every one of `results` was made with. Throws
 // fist::Error naming two result files when they differ: one page describes one data set.
 std::map<std::string, std::string> common_data_options(const std::vector<VariantResult>& results);

@@ -1,6 +1,7 @@
 #include "fist/experiments/report.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "fist/common/error.h"
 #include "fist/experiments/task.h"
@@ -142,6 +143,72 @@ TEST(Report, NamesTheDataTheResultsWereMadeOnAndRefusesTwoDataSets) {
                         "runs/a/quick/left/result.json (--data-noise 0.1)"),
               std::string::npos)
         << what;
+  }
+}
+
+// One page, one code: results of two code versions are refused, naming both and a method of each,
+// unless allowed; the page then says which version made which method.
+TEST(Report, RefusesResultsOfTwoCodeVersionsUnlessToldAndThenNamesThem) {
+  const auto task = make_pointmaze_task();
+  const Budget budget = task->budget("quick");
+  MethodResult fist = method("fist", 300, 10, 1.0), bc = method("bc", 900, 10, 0.7);
+  fist.code_version = "0.1.0+aaaa";
+  bc.code_version = "0.1.0+bbbb";
+  VariantResult mixed = left_with({fist, bc});
+  try {
+    check_code_versions({mixed}, false, "runs/quick");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("the result.json files under runs/quick come from 2 code versions: "
+                                         "'0.1.0+aaaa' (left: fist); '0.1.0+bbbb' (left: bc)"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("--mixed-versions"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(check_code_versions({mixed}, true, "runs/quick"));
+  const std::string md = report_markdown(*task, {mixed}, budget, "r.png", "replay");
+  EXPECT_EQ(line_of(md, "Code: "),
+            "Code: mixed versions (`fist report --mixed-versions`): `0.1.0+aaaa` made left: fist; `0.1.0+bbbb` made "
+            "left: bc.");
+
+  bc.code_version = fist.code_version;
+  VariantResult one = left_with({fist, bc});
+  one.code = R"({"version": "0.1.0+aaaa", "build_type": "Release", "blas": "libblas.so.3"})";
+  EXPECT_NO_THROW(check_code_versions({one}, false, "runs/quick"));
+  EXPECT_EQ(line_of(report_markdown(*task, {one}, budget, "r.png", "replay"), "Code: "),
+            "Code: fist `0.1.0+aaaa` (Release build, BLAS libblas.so.3).");
+  // Files older than the record hold one version, unrecorded, and still make a page.
+  EXPECT_NO_THROW(check_code_versions({left_with({method("fist", 300, 10, 1.0)})}, false, "runs/quick"));
+}
+
+// result.json keeps what made each method's numbers (the code's version, the method's origin) and
+// what made the file; a file older than the origin record gets the origin this build gives the name.
+TEST(ResultFile, RoundTripsTheCodeVersionsAndOrigins) {
+  const auto task = make_pointmaze_task();
+  MethodResult fist = method("fist", 300, 10, 1.0), anywhere = method("fist-anywhere", 280, 10, 1.0);
+  fist.code_version = "0.1.0+aaaa";
+  fist.origin = "paper";
+  anywhere.code_version = "0.1.0+bbbb";
+  VariantResult r = left_with({fist, anywhere});  // fist-anywhere as an older file left it: no origin
+  r.code = R"({"blas":"libblas.so.3","build_type":"Release","version":"0.1.0+bbbb"})";
+  const VariantResult back = read_result(*task, {}, nlohmann::json::parse(result_json(r)), "runs/left/result.json");
+  ASSERT_EQ(back.methods.size(), 2u);
+  EXPECT_EQ(back.methods[0].code_version, "0.1.0+aaaa");
+  EXPECT_EQ(back.methods[1].code_version, "0.1.0+bbbb");
+  EXPECT_EQ(back.methods[0].origin, "paper");
+  EXPECT_EQ(back.methods[1].origin, "beyond-the-paper");
+  EXPECT_EQ(nlohmann::json::parse(back.code), nlohmann::json::parse(r.code));
+  // An origin no build knows is named.
+  nlohmann::json j = nlohmann::json::parse(result_json(r));
+  j["methods"]["fist"]["origin"] = "folklore";
+  try {
+    read_result(*task, {}, j, "runs/left/result.json");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("runs/left/result.json: method 'fist': origin 'folklore' is none of paper, "
+                                         "authors, beyond-the-paper"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -20,7 +20,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "fist/agents/build_policy.h"
 #include "fist/common/atomic_file.h"
+#include "fist/common/build_info.h"
 #include "fist/common/error.h"
 #include "fist/common/file_lock.h"
 #include "fist/common/progress.h"
@@ -45,10 +47,13 @@ using TimedStage = std::function<bool(const std::string&, const std::function<bo
 // The shared stages of one variant, trained on first use.
 class VariantContext final : public MethodContext {
  public:
+  // `data` and `demos` as read from `data_path` and `demos_path`.
   VariantContext(const Task& task, const ReproductionOptions& o, const std::string& dir, const Dataset& data,
-                 const Dataset& demos, std::string data_key, std::string demos_key, TimedStage timed_stage)
-      : task_(task), o_(o), dir_(dir), data_(data), demos_(demos), data_key_(std::move(data_key)),
-        demos_key_(std::move(demos_key)), timed_(std::move(timed_stage)) {
+                 const Dataset& demos, std::string data_path, std::string demos_path, std::string data_key,
+                 std::string demos_key, TimedStage timed_stage)
+      : task_(task), o_(o), dir_(dir), data_(data), demos_(demos), data_path_(std::move(data_path)),
+        demos_path_(std::move(demos_path)), data_key_(std::move(data_key)), demos_key_(std::move(demos_key)),
+        timed_(std::move(timed_stage)) {
     skills_ = task.skill_pretraining(o.budget);
     skills_.seed = o.seed;
     skills_.threads = o.threads;
@@ -128,6 +133,32 @@ class VariantContext final : public MethodContext {
     return *dft_;
   }
 
+  std::unique_ptr<BatchPolicy> skill_policy(PolicySpec spec, int64_t max_batch) override {
+    spec.demos = demos_path_;
+    if (spec.plan) spec.plan->data = data_path_;
+    PolicyInputs in;
+    in.demos = &demos_;
+    in.plan_data = &data_;
+    in.max_batch = max_batch;
+    in.seed = seed_;
+    BuiltPolicy built = build_policy(spec, in);
+    // Its files by absolute path, so that `fist evaluate --policy` finds them from any folder.
+    const auto absolute = [](std::string& path) {
+      if (!path.empty()) path = fs::absolute(path).lexically_normal().string();
+    };
+    PolicySpec& r = built.spec;
+    for (std::string* path : {&r.skills, &r.distance_model, &r.demos}) absolute(*path);
+    if (r.plan) absolute(r.plan->data), absolute(r.plan->skills);
+    recorded_policy_ = r;
+    return std::move(built.policy);
+  }
+  // The spec of the last skill policy built, taken (none for a method that builds another policy).
+  std::optional<PolicySpec> take_recorded_policy() {
+    std::optional<PolicySpec> spec;
+    spec.swap(recorded_policy_);
+    return spec;
+  }
+
   TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) override {
     TrainingResult r;
     timed_(name, [&] { return (r = train()).from_cache; });
@@ -148,12 +179,14 @@ class VariantContext final : public MethodContext {
   std::string dir_;
   const Dataset& data_;
   const Dataset& demos_;
+  std::string data_path_, demos_path_;
   std::string data_key_, demos_key_;
   TimedStage timed_;
   SkillTrainingConfig skills_;
   DistanceTrainingConfig distance_;
   uint64_t seed_ = 0;
   std::optional<TrainingResult> pre_, ft_, dpre_, dft_;
+  std::optional<PolicySpec> recorded_policy_;
 };
 
 // A child process running `argv` (argv[0] a path) with its stdout and stderr in `log_path`; killed
@@ -318,6 +351,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
   result.budget_settings = budget_settings_json(o.budget);
   result.finetune = o.finetune;
   result.seed = o.seed;
+  result.code = build_info_json().dump();
   auto stage = [&](const std::string& name, const std::function<bool()>& run) {
     const auto t0 = std::chrono::steady_clock::now();
     if (o.progress) std::fprintf(stderr, "== %s: %s\n", o.variant.c_str(), name.c_str());
@@ -361,7 +395,7 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
   });
   const Dataset data = read_dataset(data_path);
   const Dataset demos = read_dataset(demos_path);
-  VariantContext context(task, o, dir, data, demos, data_key, demos_key, stage);
+  VariantContext context(task, o, dir, data, demos, data_path, demos_path, data_key, demos_key, stage);
 
   // 2. Every method and seed: train what it needs (shared stages once), evaluate under every
   //    protocol. A drawn protocol draws its starts from the evaluation seed, so every seed meets
@@ -510,12 +544,18 @@ VariantResult reproduce_variant(const Task& task, const ReproductionOptions& opt
     MethodResult mr;
     mr.method = name;
     mr.description = method.description;
+    mr.origin = origin_name(method.origin);
+    mr.code_version = build_info().version;
     for (const uint64_t seed : own_seeds) {
       const auto t_seed = std::chrono::steady_clock::now();
       context.set_seed(seed);
+      context.take_recorded_policy();
       auto policy = method.make(context, max_batch);
       const std::string out = out_dir + "/" + name + "/seed" + std::to_string(seed);
       fs::create_directories(out);
+      // The skill policy's spec, for `fist evaluate --policy`; a method of another policy has none.
+      if (const auto spec = context.take_recorded_policy()) write_text_atomically(out + "/policy.json", to_json(*spec));
+      else if (fs::exists(out + "/policy.json")) fs::remove(out + "/policy.json");
       std::vector<EvaluationSummary> summaries;
       stage("evaluation: " + name + " seed " + std::to_string(seed), [&] {
         for (size_t p = 0; p < protocols.size(); ++p) {

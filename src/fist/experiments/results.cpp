@@ -56,6 +56,18 @@ EvaluationSummary summary_from(const nlohmann::json& j, const std::vector<std::s
 
 }  // namespace
 
+std::vector<std::pair<std::string, std::vector<std::string>>> code_versions(const std::vector<VariantResult>& results) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> versions;
+  for (const auto& r : results)
+    for (const auto& m : r.methods) {
+      const std::string v = m.code_version.empty() ? "unrecorded" : m.code_version;
+      auto it = std::find_if(versions.begin(), versions.end(), [&](const auto& e) { return e.first == v; });
+      if (it == versions.end()) it = versions.insert(versions.end(), {v, {}});
+      it->second.push_back(r.variant + ": " + m.method);
+    }
+  return versions;
+}
+
 std::string result_json(const VariantResult& r) {
   nlohmann::json methods = nlohmann::json::object();
   for (const auto& m : r.methods) {
@@ -69,8 +81,8 @@ std::string result_json(const VariantResult& r) {
     for (size_t p = 0; p < r.protocols.size(); ++p)
       for (size_t q = 0; q < r.metrics.size(); ++q)
         across[r.protocols[p]][r.metrics[q]] = {{"mean", m.across(p, q).mean}, {"std", m.across(p, q).std}};
-    methods[m.method] = {{"description", m.description}, {"seconds", m.seconds}, {"seeds", per_seed},
-                         {"across_seeds", across}};
+    methods[m.method] = {{"description", m.description}, {"origin", m.origin},     {"code_version", m.code_version},
+                         {"seconds", m.seconds},         {"seeds", per_seed}, {"across_seeds", across}};
   }
   nlohmann::json reference = nullptr;
   if (!r.reference_name.empty()) {
@@ -86,6 +98,7 @@ std::string result_json(const VariantResult& r) {
   nlohmann::json out = j;
   if (!r.budget_settings.empty()) out["budget_settings"] = nlohmann::json::parse(r.budget_settings);
   if (!r.inputs.empty()) out["inputs"] = nlohmann::json::parse(r.inputs);
+  if (!r.code.empty()) out["code"] = nlohmann::json::parse(r.code);
   return out.dump(2) + "\n";
 }
 
@@ -113,6 +126,7 @@ VariantResult read_result(const Task& task, const std::vector<std::string>& orde
     r.finetune = j.value("finetune", "all");
     if (j.contains("budget_settings")) r.budget_settings = j.at("budget_settings").dump();
     if (j.contains("inputs")) r.inputs = j.at("inputs").dump();
+    if (j.contains("code")) r.code = j.at("code").dump();
     r.seed = j.at("seed").get<uint64_t>();
     // The task's protocols and metrics, in its order; each must be in the file.
     const auto has = [](const nlohmann::json& list, const std::string& name) {
@@ -132,11 +146,18 @@ VariantResult read_result(const Task& task, const std::vector<std::string>& orde
       if (methods.contains(n)) names.push_back(n);
     for (const auto& [n, _] : methods.items())
       if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    const std::vector<Method> known = task_method_list(task);
     for (const auto& name : names) {
       const auto& m = methods.at(name);
       MethodResult mr;
       mr.method = name;
       mr.description = m.value("description", "");
+      mr.origin = m.value("origin", "");
+      if (mr.origin.empty())  // a file older than the record: the origin this build gives the name
+        for (const auto& k : known)
+          if (k.name == name) mr.origin = origin_name(k.origin);
+      if (!mr.origin.empty()) origin_named(mr.origin, "method '" + name + "'");  // checks it
+      mr.code_version = m.value("code_version", "");
       mr.seconds = m.value("seconds", 0.0);
       for (const auto& s : m.at("seeds")) {
         mr.seeds.push_back(s.at("seed").get<uint64_t>());

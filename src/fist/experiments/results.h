@@ -3,6 +3,7 @@
 // metric (any number of each, named by the task), written to and read from <results dir>/result.json.
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -26,6 +27,10 @@ struct AcrossSeeds {
 
 struct MethodResult {
   std::string method, description;
+  std::string origin;        // origin_name of the method (experiments/method.h)
+  // BuildInfo::version of the fist that produced these numbers ("" in files older than it): an
+  // earlier run's methods kept beside this run's may be of other code.
+  std::string code_version;
   std::vector<uint64_t> seeds;
   std::vector<std::vector<EvaluationSummary>> per_seed;  // [seed][protocol]
   std::vector<std::vector<AcrossSeeds>> across_seeds;    // [protocol][metric], of the metric's mean
@@ -55,9 +60,15 @@ struct VariantResult {
   // settings ("" in files older than it). Results of other data or demos are not merged.
   std::string inputs;
   uint64_t seed = 0;
+  // build_info_json of the fist that last wrote the file, as a JSON object ("" in older files).
+  std::string code;
 
   const MethodResult* find(const std::string& method) const;
 };
+
+// The code versions of `results`' methods, each with the "<variant>: <method>" list it produced
+// ("unrecorded" for files older than the record), in the order met.
+std::vector<std::pair<std::string, std::vector<std::string>>> code_versions(const std::vector<VariantResult>& results);
 
 // The JSON text of result.json, and its reading: protocols and metrics are matched by name to the
 // task's, methods put in `method_order` (then names this build does not know). Throws fist::Error

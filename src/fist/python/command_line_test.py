@@ -50,7 +50,15 @@ def test_every_long_command_takes_quiet(fist_run):
 def test_version(fist_run):
     for flag in ("--version", "version"):
         done = fist_run(flag)
-        assert done.returncode == 0 and re.fullmatch(r"fist \d+\.\d+\.\d+\n", done.stdout), done.stdout
+        # The release, and the source's git version when built from a checkout; the build and its BLAS.
+        assert done.returncode == 0 and re.fullmatch(
+            r"fist \d+\.\d+\.\d+(\+[0-9a-f]+(-dirty)?)?\nbuild type: \w+\nBLAS: \S.*\n", done.stdout), done.stdout
+
+
+def test_reproduce_help_groups_the_methods_by_origin(fist_run):
+    listed = " ".join(fist_run("reproduce", "pointmaze", "--help").stdout.split())
+    assert re.search(r"the paper's: fist, spirl, bc, goal-bc, .*fist-oracle, fist-noisy-data; the authors' code: "
+                     r"spirl-prior-ft; beyond the paper: fist-anywhere, fist-mean-z", listed), listed
 
 
 def test_usage_errors_exit_2_and_runtime_errors_1(fist_run, tmp_path):

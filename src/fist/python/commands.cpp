@@ -2,13 +2,16 @@
 // and train_skills / train_distance / finetune / evaluate / reproduce / report take the same
 // settings as keyword arguments or a dict (the flags' names with '_' for '-'). Progress lines go
 // to stderr as on the command line; errors raise fist.Error with the command line's message.
+// reproduce and evaluate return their results as dicts (result.json's and eval.json's contents).
 #include <pybind11/stl.h>
 
 #include <cstdio>
 
 #include "fist/cli/commands.h"
+#include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 #include "fist/python/bindings.h"
+#include "fist/tasks/registry.h"
 
 namespace fist::python {
 
@@ -68,6 +71,8 @@ cli::Argv settings_argv(const py::object& settings, const py::kwargs& kwargs) {
   return argv;
 }
 
+py::object parsed_json(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+
 cli::Argv joined(cli::Argv head, const cli::Argv& tail) {
   head.insert(head.end(), tail.begin(), tail.end());
   return head;
@@ -110,17 +115,53 @@ void bind_commands(py::module_& m) {
         },
         py::arg("settings") = py::none(), ("`fist " + line + "`: " + f.what + ".\n" + settings_doc).c_str());
   }
-  for (const char* name : {"evaluate", "reproduce", "report"}) {
-    const std::string command = name;
-    m.def(
-        name,
-        [command](const std::string& task, const py::object& settings, const py::kwargs& kw) {
-          return run_argv(joined({command, task}, settings_argv(settings, kw)));
-        },
-        py::arg("task"), py::arg("settings") = py::none(),
-        ("`fist " + command + " <task>`: the command line's " + command + " of a task (see tasks()).\n" + settings_doc)
-            .c_str());
-  }
+  m.def(
+      "report",
+      [](const std::string& task, const py::object& settings, const py::kwargs& kw) {
+        return run_argv(joined({"report", task}, settings_argv(settings, kw)));
+      },
+      py::arg("task"), py::arg("settings") = py::none(),
+      (std::string("`fist report <task>`: the results page of a task's reproduction (see tasks()).\n") + settings_doc)
+          .c_str());
+  m.def(
+      "reproduce",
+      [](const std::string& task, const py::object& settings, const py::kwargs& kw) -> py::object {
+        const Task& t = find_task(task);
+        const cli::Argv argv = settings_argv(settings, kw);
+        std::optional<std::vector<VariantResult>> results;
+        {
+          py::gil_scoped_release release;
+          results = cli::reproduce(t, argv);
+          std::fflush(stdout);
+        }
+        if (!results) return py::none();  // help=True
+        py::dict out;
+        for (const auto& r : *results) out[py::str(r.variant)] = parsed_json(result_json(r));
+        return out;
+      },
+      py::arg("task"), py::arg("settings") = py::none(),
+      "`fist reproduce <task>`: the paper's experiment on a task (see tasks()), with the command line's settings as\n"
+      "keyword arguments or a dict (settings=), '_' for '-'. Returns {variant: results}, each as its result.json\n"
+      "holds them: r['left']['methods']['fist']['seeds'][0]['random']['success']['mean'], across seeds under\n"
+      "['across_seeds'][protocol][metric]. None with help=True; an error raises fist.Error.");
+  m.def(
+      "evaluate",
+      [](const std::string& task, const py::object& settings, const py::kwargs& kw) -> py::object {
+        const Task& t = find_task(task);
+        const cli::Argv argv = settings_argv(settings, kw);
+        std::optional<std::string> written;
+        {
+          py::gil_scoped_release release;
+          written = cli::evaluate(t, argv);
+          std::fflush(stdout);
+        }
+        if (!written) return py::none();
+        return parsed_json(read_text_file(*written));
+      },
+      py::arg("task"), py::arg("settings") = py::none(),
+      "`fist evaluate <task>`: evaluates an agent on a task (see tasks()), with the command line's settings as\n"
+      "keyword arguments or a dict (settings=), '_' for '-'. Returns eval.json's contents as a dict (each\n"
+      "metric's mean and spread, every episode). None with help=True; an error raises fist.Error.");
 }
 
 }  // namespace fist::python

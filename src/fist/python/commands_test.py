@@ -19,10 +19,12 @@ def test_finetuning_from_python(tmp_path, pointmaze):
     assert (tmp_path / "ft" / "model.pt").is_file()
 
 
-def test_evaluate_from_python(tmp_path, pointmaze):
-    fist.evaluate("pointmaze", oracle=True, demos=pointmaze["demos"], starts=2, runs=1, max_steps=20, out=tmp_path,
-                  quiet=True)
-    assert json.loads((tmp_path / "eval.json").read_text())["episodes_total"] == 2
+def test_evaluate_from_python_returns_what_eval_json_holds(tmp_path, pointmaze):
+    r = fist.evaluate("pointmaze", oracle=True, demos=pointmaze["demos"], starts=2, runs=1, max_steps=20, out=tmp_path,
+                      quiet=True)
+    assert r == json.loads((tmp_path / "eval.json").read_text())
+    assert r["episodes_total"] == 2 and len(r["episodes"]) == 2
+    assert fist.evaluate("pointmaze", help=True) is None
 
 
 def test_a_command_line_error_raises_with_its_message(tmp_path, pointmaze):
@@ -39,12 +41,29 @@ def test_any_command_line_runs(capfd):
     assert "fist 0.1.0" in capfd.readouterr().out
 
 
-def test_a_reproduction_from_python(tmp_path):
-    fist.reproduce("pointmaze", budget="smoke", methods=["fist"], seeds=1, work_dir=tmp_path, quiet=True)
-    left = tmp_path / "smoke" / "left"
+@pytest.fixture(scope="module")
+def smoke_reproduction(tmp_path_factory):
+    """The smoke budget's Left comparison of FIST, BC+FT and FIST from anywhere, one seed, from Python."""
+    work = tmp_path_factory.mktemp("reproduction")
+    r = fist.reproduce(task="pointmaze", budget="smoke", methods="fist,bc,fist-anywhere", seeds=1, work_dir=work,
+                       quiet=True)
+    return r, work / "smoke" / "left"
+
+
+def test_a_reproduction_from_python_returns_what_result_json_holds(smoke_reproduction, capfd):
+    r, left = smoke_reproduction
     results = json.loads((left / "result.json").read_text())
+    assert r == {"left": results}
     assert (results["task"], results["variant"], results["budget"]) == ("pointmaze", "left", "smoke")
-    assert list(results["methods"]) == ["fist"]
+    assert sorted(results["methods"]) == ["bc", "fist", "fist-anywhere"]
+    # Every method's numbers name the code that made them: this build, as `fist version` says it.
+    capfd.readouterr()
+    fist.command("version")
+    version = capfd.readouterr().out.split("\n")[0].split(" ")[1]
+    assert results["code"]["version"] == version
+    assert {m["code_version"] for m in results["methods"].values()} == {version}
+    assert {name: m["origin"] for name, m in results["methods"].items()} == {
+        "fist": "paper", "bc": "paper", "fist-anywhere": "beyond-the-paper"}
     (seed0,) = results["methods"]["fist"]["seeds"]
     assert seed0["seed"] == 0
     # Each protocol's summary is that of the episodes its evaluation wrote.
@@ -54,3 +73,22 @@ def test_a_reproduction_from_python(tmp_path):
         for metric in ("length", "success"):
             mean = sum(e["metrics"][metric] for e in episodes) / len(episodes)
             assert seed0[protocol][metric]["mean"] == pytest.approx(mean, abs=1e-9), (protocol, metric)
+
+
+def test_evaluating_the_policy_a_reproduction_recorded_gives_its_episodes(smoke_reproduction, tmp_path):
+    """`fist evaluate --policy` with the spec `fist reproduce` recorded for FIST from anywhere rebuilds the
+    policy: the same episodes, step counts and final states to the bit, under the protocol's starts."""
+    _, left = smoke_reproduction
+    seed0 = left / "fist-anywhere" / "seed0"
+    spec = json.loads((seed0 / "policy.json").read_text())
+    assert spec["plan"]["data"].endswith("data.h5") and spec["skills"].endswith("model.pt")
+    ran = json.loads((seed0 / "eval.json").read_text())
+    config = ran["config"]
+    again = fist.evaluate("pointmaze", policy=seed0 / "policy.json", starts=config["starts"], runs=config["runs"],
+                          max_steps=config["max_steps"], seed=config["seed"], out=tmp_path, quiet=True)
+    assert again["start_states"] == ran["start_states"]
+    assert again["episodes"] == ran["episodes"]
+    assert len({tuple(e["final_observation"]) for e in ran["episodes"]}) == len(ran["episodes"])  # not all alike
+    # A skill policy's spec is recorded; BC+FT's policy is none.
+    assert (left / "fist" / "seed0" / "policy.json").is_file()
+    assert not (left / "bc" / "seed0" / "policy.json").exists()

@@ -223,6 +223,7 @@ Json comparable(Json j) {
   if (j.is_object()) {
     j.erase("threads");
     j.erase("progress");
+    j.erase("code");  // which build started the run: a record, not a setting
     // The initial model is identified by its fingerprint; its path may be spelled differently.
     if (j.contains("inputs") && j["inputs"].is_object()) j["inputs"].erase("init_model");
   }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/common/atomic_file.h"
+#include "fist/common/build_info.h"
 #include "fist/common/error.h"
 #include "fist/common/test_support.h"
 #include "fist/tasks/pointmaze/maze_data.h"
@@ -254,6 +255,23 @@ TEST(SkillTrainer, RerunIsCachedAndAChangedConfigIsAnError) {
   Dataset other = maze_data();
   other.actions.at(100, 0) = 0.125;
   expect_error([&] { train_skills(other, config, dir); }, {dir, "different settings", "inputs.data_fingerprint"});
+}
+
+// config.json records the build that started the run, as a record: a run another build started
+// (the stage cache's entry from an older fist) is the same run, still reused.
+TEST(SkillTrainer, ConfigRecordsTheCodeThatStartedTheRunWhichDoesNotDecideReuse) {
+  auto config = small_config();
+  config.steps = 4;
+  const std::string dir = fresh_dir("code_version");
+  train_skills(maze_data(), config, dir);
+  auto written = nlohmann::json::parse(read_text_file(dir + "/config.json"));
+  EXPECT_EQ(written.at("code"), build_info_json());
+  EXPECT_FALSE(written.at("code").at("version").get<std::string>().empty()) << written.dump();
+  written["code"]["version"] = "0.0.1+another";
+  write_text_atomically(dir + "/config.json", written.dump(2));
+  EXPECT_TRUE(train_skills(maze_data(), config, dir).from_cache);
+  // And the file still reads as a training config.
+  EXPECT_EQ(skill_training_config_from_json(read_text_file(dir + "/config.json"), "config.json").steps, 4);
 }
 
 TEST(SkillTrainer, NonFiniteLossStopsWithTheStepAndKeepsTheLastCheckpoint) {

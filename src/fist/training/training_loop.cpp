@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "fist/common/atomic_file.h"
+#include "fist/common/build_info.h"
 #include "fist/common/error.h"
 
 namespace fist {
@@ -33,6 +34,8 @@ RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved
     if (!parallel->global_batch_norm()) inputs["batchnorm"] = "local";
   }
   resolved["inputs"] = inputs;
+  // The code that started the run (a resumed or cached run keeps the first; the settings decide reuse).
+  resolved["code"] = nlohmann::ordered_json::parse(build_info_json().dump());
   if (!parallel) return prepare_run_directory(paths, resolved.dump(2) + "\n");
   // Rank 0 writes config.json (or checks it against a run already there) before the others read it.
   if (!parallel->is_main()) parallel->barrier();

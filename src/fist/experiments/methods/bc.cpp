@@ -34,7 +34,7 @@ Method action_method(std::string name, std::string description, bool goal_condit
                                         pretrain_action_policy(c, kind, action_pretraining_config(c, goal_conditioned));
                                       }}};
   if (goal_conditioned) shared.push_back(distance_pretraining_stage());
-  return {std::move(name), std::move(description), [goal_conditioned, kind](MethodContext& c, int64_t max_batch) {
+  return {std::move(name), MethodOrigin::Paper, std::move(description), [goal_conditioned, kind](MethodContext& c, int64_t max_batch) {
             const SkillTrainingConfig skills = c.skill_finetune_config();
             const ActionTrainingConfig pre = action_pretraining_config(c, goal_conditioned);
             const TrainingResult p = pretrain_action_policy(c, kind, pre);

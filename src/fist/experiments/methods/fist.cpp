@@ -1,6 +1,4 @@
 // FIST and its ablations (paper Table 4; section 4.3; appendix C).
-#include "fist/agents/export_networks.h"
-#include "fist/agents/from_anywhere_policy.h"
 #include "fist/agents/load_networks.h"
 #include "fist/experiments/methods/methods.h"
 #include "fist/experiments/task.h"
@@ -17,26 +15,28 @@ std::unique_ptr<FistPolicy> make_skill_policy(const std::string& skills_path, co
 
 namespace {
 
-FistPolicyOptions batch_options(const MethodContext& c, int64_t max_batch) {
-  FistPolicyOptions o;
-  o.max_batch = max_batch;
-  o.reselect_every = c.task().skill_reselect_every();
-  return o;
+// FIST's policy (the paper's settings, the task's re-selection) with these skills and distance.
+PolicySpec fist_spec(const MethodContext& c, const std::string& skills, const std::string& distance) {
+  PolicySpec s;
+  s.skills = skills;
+  s.distance_model = distance;
+  s.reselect_every = c.task().skill_reselect_every();
+  return s;
 }
 
 // The fine-tuned skills and distance with `adjust` applied to the paper's settings.
-Method fist_variant(std::string name, std::string description,
-                             std::function<void(FistPolicyOptions&)> adjust) {
-  FistPolicyOptions probe;
+Method fist_variant(std::string name, MethodOrigin origin, std::string description,
+                    std::function<void(PolicySpec&)> adjust) {
+  PolicySpec probe;
   adjust(probe);
   std::vector<SharedStage> shared = {skill_pretraining_stage()};
-  if (probe.distance == LookupDistance::Learned) shared.push_back(distance_pretraining_stage());
-  return {std::move(name), std::move(description), [adjust](MethodContext& c, int64_t max_batch) {
-            FistPolicyOptions o = batch_options(c, max_batch);
-            adjust(o);
-            const std::string distance =
-                o.distance == LookupDistance::Learned ? c.finetuned_distance().model_path : std::string();
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), o));
+  if (probe.lookup == LookupDistance::Learned) shared.push_back(distance_pretraining_stage());
+  return {std::move(name), origin, std::move(description), [adjust](MethodContext& c, int64_t max_batch) {
+            PolicySpec s = fist_spec(c, "", "");
+            adjust(s);
+            s.skills = c.finetuned_skills().model_path;
+            if (s.lookup == LookupDistance::Learned) s.distance_model = c.finetuned_distance().model_path;
+            return c.skill_policy(s, max_batch);
           },
           shared};
 }
@@ -44,8 +44,8 @@ Method fist_variant(std::string name, std::string description,
 }  // namespace
 
 Method fist_method() {
-  return fist_variant("fist", "FIST: fine-tuned skills, learned distance look-up, z sampled every step",
-                      [](FistPolicyOptions&) {});
+  return fist_variant("fist", MethodOrigin::Paper, "FIST: fine-tuned skills, learned distance look-up, z sampled every step",
+                      [](PolicySpec&) {});
 }
 
 // FIST from anywhere (docs/design.md, FIST from anywhere): the pretrained skills everywhere, the
@@ -55,29 +55,19 @@ Method fist_method() {
 // (a link never crosses a wall), where the learned distance, trained for ranking over longer
 // ranges, misjudged short hops.
 Method fist_from_anywhere_method() {
-  return {"fist-anywhere",
+  return {"fist-anywhere", MethodOrigin::BeyondThePaper,
           "FIST from anywhere (beyond the paper): the pretrained skills; near the demos FIST's look-up aiming along "
           "the demo closest to its end, elsewhere a plan over the offline data to them",
           [](MethodContext& c, int64_t max_batch) {
             // The pretrained skills, not the fine-tuned ones: on the paper budget's 10,000-step
             // skills, fine-tuning on the 10 demos left some seeds' skills stalling at corners the
             // pretrained ones pass (Right, seed 1: 0.71 success against 0.93). z sampled, as FIST's.
-            FistPolicyOptions o = batch_options(c, max_batch);
-            const std::string distance_path = c.finetuned_distance().model_path;
-            auto fist = make_skill_policy(c.pretrained_skills().model_path, distance_path, c.demos(), o);
-            const DenseNetwork encoder = export_distance_encoder(*load_distance_model(distance_path));
-            const std::vector<Episode> episodes = split_episodes(c.data());
-            ReplayGraphOptions g;
-            g.horizon = o.horizon;
-            g.seed = c.seed();
-            auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
-                                                       LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
-            // Near the demos: a demo state, under FIST's learned distance, within the median
-            // distance of data states one skill (H steps) apart.
-            const float near = median_squared_distance(c.data(), episodes, LookupDistance::Learned, encoder, o.horizon,
-                                                       g.calibration_pairs, c.seed());
-            return std::unique_ptr<BatchPolicy>(
-                std::make_unique<FromAnywherePolicy>(std::move(fist), nullptr, std::move(graph), near));
+            PolicySpec s = fist_spec(c, c.pretrained_skills().model_path, c.finetuned_distance().model_path);
+            // The plan's defaults: a Euclidean graph; near the demos where a demo state, under
+            // FIST's learned distance, is within the median distance of data states one skill (H
+            // steps) apart.
+            s.plan = PlanSpec{};
+            return c.skill_policy(s, max_batch);
           },
           {skill_pretraining_stage(), distance_pretraining_stage()}};
 }
@@ -124,25 +114,24 @@ PositionSkills train_position_skills(MethodContext& c, int64_t position_dims, bo
   return {p.model_path, t.model_path};
 }
 
-FistPolicyOptions position_lookup_options(const MethodContext& c, int64_t max_batch, int64_t position_dims) {
-  FistPolicyOptions o = batch_options(c, max_batch);
-  o.distance = LookupDistance::Euclidean;
-  o.lookup_dims = position_dims;
-  return o;
+PolicySpec position_lookup_spec(const MethodContext& c, const std::string& skills, int64_t position_dims) {
+  PolicySpec s = fist_spec(c, skills, "");
+  s.lookup = LookupDistance::Euclidean;
+  s.lookup_dims = position_dims;
+  return s;
 }
 
 }  // namespace
 
 Method fist_position_targets_method(int64_t position_dims, bool relative, bool egocentric) {
-  return {egocentric ? "fist-egocentric" : relative ? "fist-position-relative" : "fist-position",
+  return {egocentric ? "fist-egocentric" : relative ? "fist-position-relative" : "fist-position", MethodOrigin::BeyondThePaper,
           "FIST with position targets (beyond the paper): the inverse model and the look-up read only the position "
           "(the first " + std::to_string(position_dims) + " coordinates) of the demo state H ahead" +
               (relative ? ", the inverse model as the offset from the current position" : "") +
               (egocentric ? ", and no network reads the state's own position" : ""),
           [position_dims, relative, egocentric](MethodContext& c, int64_t max_batch) {
             const PositionSkills skills = train_position_skills(c, position_dims, relative || egocentric, egocentric);
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(
-                skills.finetuned, "", c.demos(), position_lookup_options(c, max_batch, position_dims)));
+            return c.skill_policy(position_lookup_spec(c, skills.finetuned, position_dims), max_batch);
           },
           {position_skill_stage(position_dims, relative || egocentric, egocentric)}};
 }
@@ -151,80 +140,74 @@ Method fist_position_targets_method(int64_t position_dims, bool relative, bool e
 // both measured on the position alone, so a plan's next target is a place, which the skills can walk
 // to whatever the body's pose (a whole data state's pose is not one this body reaches in H steps).
 Method fist_position_anywhere_method(int64_t position_dims, bool egocentric) {
-  return {egocentric ? "fist-egocentric-anywhere" : "fist-position-anywhere",
+  return {egocentric ? "fist-egocentric-anywhere" : "fist-position-anywhere", MethodOrigin::BeyondThePaper,
           std::string("FIST from anywhere with position targets (beyond the paper): relative position-target skills") +
               (egocentric ? " that never read the state's own position" : "") +
               "; a plan over the offline data's positions to the demos wherever it reaches, FIST's position look-up "
               "elsewhere",
           [position_dims, egocentric](MethodContext& c, int64_t max_batch) {
             const PositionSkills skills = train_position_skills(c, position_dims, true, egocentric);
-            const FistPolicyOptions o = position_lookup_options(c, max_batch, position_dims);
+            PolicySpec s = position_lookup_spec(c, skills.finetuned, position_dims);
+            PlanSpec plan;
             // The pretrained skills wherever the agent is away from the demos, which know the whole
             // offline data where the fine-tuned ones have narrowed to the demos. With the plan
             // everywhere (below), the fine-tuned ones act only on a demo state itself (a replay
             // start's first step).
-            auto fist = make_skill_policy(skills.finetuned, "", c.demos(), o);
-            auto off_demo = make_skill_policy(skills.pretrained, "", c.demos(), o);
-            const std::vector<Episode> episodes = split_episodes(c.data());
-            ReplayGraphOptions g;
-            g.horizon = o.horizon;
-            g.seed = c.seed();
-            g.euclidean_dims = position_dims;
+            plan.skills = skills.pretrained;
+            plan.dims = position_dims;
             // One skill ahead, never two: a body that cannot see the walls, aimed two skills along a
             // path that turns, cuts the corner and wedges against it (AntMaze Left, paper budget,
             // 3 seeds: 0.84 success from random starts against 0.72).
-            g.target_skills = 1;
+            plan.ahead = 1;
             // Linked within the distance of data states two skills apart, not three steps': a plan
             // over places alone stitches the data's paths wherever they pass that near (one skill:
             // 0.86 against 0.84 there). Two, and every data node, not 50,000: most of the data idles
             // at its goals, so half of it left few nodes on the walks past the wall corners, whose
             // neighbours' paths disagreed and held the ant there (Bottom, 50 random starts x 5 runs
             // on two start seeds other than the protocol's: 0.84 and 0.82 against 0.78 and 0.78).
-            g.link_steps = 2 * o.horizon;
-            g.max_nodes = c.data().size() / o.horizon + static_cast<int64_t>(episodes.size());
-            auto graph = std::make_unique<ReplayGraph>(c.data(), episodes, c.demos(), split_episodes(c.demos()),
-                                                       LookupDistance::Euclidean, DenseNetwork{}, g, max_batch);
+            plan.link_steps = 2 * c.skill_pretraining_config().horizon;
+            plan.nodes = 0;
             // The plan everywhere, near the demos too (the graph holds every demo state, so near
             // them it follows them): FIST's look-up within a skill of the demos, handing the ant to
             // the fine-tuned skills there, did worse (Left, paper budget, 3 seeds: 0.86 against
             // 0.89; within half a skill 0.88; within two skills 0.56 and 0.74 on two seeds).
-            const float near_demo_squared = 0;
-            return std::unique_ptr<BatchPolicy>(std::make_unique<FromAnywherePolicy>(
-                std::move(fist), std::move(off_demo), std::move(graph), near_demo_squared));
+            plan.near = 0;
+            s.plan = plan;
+            return c.skill_policy(s, max_batch);
           },
           {position_skill_stage(position_dims, true, egocentric)}};
 }
 
 Method fist_euclidean_method() {
-  return fist_variant("fist-euclidean", "FIST with the Euclidean look-up instead of the learned distance",
-                      [](FistPolicyOptions& o) { o.distance = LookupDistance::Euclidean; });
+  return fist_variant("fist-euclidean", MethodOrigin::Paper, "FIST with the Euclidean look-up instead of the learned distance",
+                      [](PolicySpec& s) { s.lookup = LookupDistance::Euclidean; });
 }
 
 // The mean instead of a sample: a sampled z is a skill the inverse model thinks less likely. On
 // one seed of Kitchen task 1 the mean scored 3.63 of 4 against 3.20 sampled (30 episodes); over
 // the four tasks' 3 seeds the two were within the seeds' spread (README, Kitchen).
 Method fist_mean_z_method() {
-  return fist_variant("fist-mean-z", "FIST with z the inverse model's mean instead of a sample (beyond the paper)",
-                      [](FistPolicyOptions& o) { o.sample_z = false; });
+  return fist_variant("fist-mean-z", MethodOrigin::BeyondThePaper, "FIST with z the inverse model's mean instead of a sample (beyond the paper)",
+                      [](PolicySpec& s) { s.sample_z = false; });
 }
 
 Method fist_reselect_method(int every) {
-  return fist_variant("fist-reselect-" + std::to_string(every),
+  return fist_variant("fist-reselect-" + std::to_string(every), MethodOrigin::Paper,
                       "FIST with z re-selected every " + std::to_string(every) + " steps",
-                      [every](FistPolicyOptions& o) { o.reselect_every = every; });
+                      [every](PolicySpec& s) { s.reselect_every = every; });
 }
 
 Method fist_no_finetune_method() {
-  return {"fist-no-ft", "FIST-no-FT: the pretrained skills and distance, not fine-tuned on the demos",
+  return {"fist-no-ft", MethodOrigin::Paper, "FIST-no-FT: the pretrained skills and distance, not fine-tuned on the demos",
           [](MethodContext& c, int64_t max_batch) {
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(
-                c.pretrained_skills().model_path, c.pretrained_distance().model_path, c.demos(), batch_options(c, max_batch)));
+            return c.skill_policy(fist_spec(c, c.pretrained_skills().model_path, c.pretrained_distance().model_path),
+                                  max_batch);
           },
           {skill_pretraining_stage(), distance_pretraining_stage()}};
 }
 
 Method fist_no_pretrain_method() {
-  return {"fist-no-pretrain", "FIST-no-pretrain: skills and distance trained on the demos alone",
+  return {"fist-no-pretrain", MethodOrigin::Paper, "FIST-no-pretrain: skills and distance trained on the demos alone",
           [](MethodContext& c, int64_t max_batch) {
             SkillTrainingConfig skills = c.skill_finetune_config();  // 50 epochs over the demos' windows
             // The task's own model (the Kitchen's E 128, 5 decoder blocks, beta 5e-4; AntMaze's Z 32,
@@ -243,7 +226,7 @@ Method fist_no_pretrain_method() {
             const TrainingResult d = c.stage("distance on the demos alone", [&] {
               return train_distance(c.demos(), nullptr, distance, c.stage_dir("distance_demos_only", to_json(distance), c.demos_key()));
             });
-            return std::unique_ptr<BatchPolicy>(make_skill_policy(s.model_path, d.model_path, c.demos(), batch_options(c, max_batch)));
+            return c.skill_policy(fist_spec(c, s.model_path, d.model_path), max_batch);
           }};
 }
 
@@ -265,7 +248,7 @@ OneDemoSkills finetune_skills_on_one_demo(MethodContext& c) {
 }
 
 Method fist_one_shot_method() {
-  return {"fist-one-shot", "FIST from one demo: fine-tuned on and looking up only the first demo",
+  return {"fist-one-shot", MethodOrigin::Paper, "FIST from one demo: fine-tuned on and looking up only the first demo",
           [](MethodContext& c, int64_t max_batch) {
             const OneDemoSkills s = finetune_skills_on_one_demo(c);
             const DistanceTrainingConfig dtune = c.distance_finetune_config();
@@ -274,8 +257,9 @@ Method fist_one_shot_method() {
               return train_distance(c.data(), &s.demo, dtune,
                                     c.finetune_stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
             });
-            return std::unique_ptr<BatchPolicy>(
-                make_skill_policy(s.model_path, d.model_path, s.demo, batch_options(c, max_batch)));
+            PolicySpec spec = fist_spec(c, s.model_path, d.model_path);
+            spec.first_demos = 1;  // s.demo
+            return c.skill_policy(spec, max_batch);
           },
           {skill_pretraining_stage(), distance_pretraining_stage()}};
 }

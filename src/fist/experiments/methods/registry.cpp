@@ -1,7 +1,33 @@
 // The registry of the methods every task has: one line per method (see experiments/method.h).
 #include "fist/experiments/methods/methods.h"
 
+#include "fist/common/error.h"
+
 namespace fist {
+
+const char* origin_name(MethodOrigin origin) {
+  switch (origin) {
+    case MethodOrigin::Paper: return "paper";
+    case MethodOrigin::Authors: return "authors";
+    case MethodOrigin::BeyondThePaper: return "beyond-the-paper";
+  }
+  return "?";
+}
+
+const char* origin_label(MethodOrigin origin) {
+  switch (origin) {
+    case MethodOrigin::Paper: return "the paper's";
+    case MethodOrigin::Authors: return "the authors' code";
+    case MethodOrigin::BeyondThePaper: return "beyond the paper";
+  }
+  return "?";
+}
+
+MethodOrigin origin_named(const std::string& name, const std::string& where) {
+  for (const auto o : {MethodOrigin::Paper, MethodOrigin::Authors, MethodOrigin::BeyondThePaper})
+    if (name == origin_name(o)) return o;
+  throw Error(where + ": origin '" + name + "' is none of paper, authors, beyond-the-paper");
+}
 
 SharedStage skill_pretraining_stage() {
   return {"skill pretraining", [](MethodContext& c) { c.pretrained_skills(); }};

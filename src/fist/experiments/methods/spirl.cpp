@@ -6,22 +6,23 @@
 namespace fist {
 namespace {
 
-// SPiRL's policy: z from its prior p(z | s) given the state itself (no look-up) or a demo state.
-FistPolicyOptions spirl_options(SkillSource source, int64_t max_batch) {
-  FistPolicyOptions o;
-  o.max_batch = max_batch;
-  o.source = source;
-  if (source == SkillSource::StatePrior) o.distance = LookupDistance::Euclidean;  // no look-up at all
-  return o;
+// SPiRL's policy: z from its prior p(z | s) given the state itself (no look-up) or a demo state
+// (the learned look-up, with `distance`), re-selected every step.
+PolicySpec spirl_spec(SkillSource source, const std::string& skills, const std::string& distance = "") {
+  PolicySpec s;
+  s.skills = skills;
+  s.z_from = source;
+  if (source == SkillSource::StatePrior) s.lookup = LookupDistance::Euclidean;  // no look-up at all
+  s.distance_model = distance;
+  return s;
 }
 
 Method spirl_variant(std::string name, std::string description, SkillSource source) {
   std::vector<SharedStage> shared = {skill_pretraining_stage()};
   if (source != SkillSource::StatePrior) shared.push_back(distance_pretraining_stage());
-  return {std::move(name), std::move(description), [source](MethodContext& c, int64_t max_batch) {
+  return {std::move(name), MethodOrigin::Paper, std::move(description), [source](MethodContext& c, int64_t max_batch) {
             const std::string distance = source == SkillSource::StatePrior ? "" : c.finetuned_distance().model_path;
-            return std::unique_ptr<BatchPolicy>(
-                make_skill_policy(c.finetuned_skills().model_path, distance, c.demos(), spirl_options(source, max_batch)));
+            return c.skill_policy(spirl_spec(source, c.finetuned_skills().model_path, distance), max_batch);
           },
           shared};
 }
@@ -32,8 +33,10 @@ Method spirl_method() {
   return spirl_variant("spirl", "SPiRL: fine-tuned skills, z ~ p(z | s_t) from the state prior", SkillSource::StatePrior);
 }
 Method spirl_prior_finetune_method() {
-  return {"spirl-prior-ft",
-          "SPiRL with only its prior p(z | s) fine-tuned on the demos (encoder and decoder as pretrained)",
+  // The released maze configurations fine-tune only the prior (docs/design.md).
+  return {"spirl-prior-ft", MethodOrigin::Authors,
+          "SPiRL with only its prior p(z | s) fine-tuned on the demos (encoder and decoder as pretrained), as the "
+          "authors' maze configurations",
           [](MethodContext& c, int64_t max_batch) {
             SkillTrainingConfig tune = c.skill_finetune_config();
             tune.finetune = "inverse";  // the priors only; the same stage as --finetune inverse
@@ -41,8 +44,7 @@ Method spirl_prior_finetune_method() {
             const TrainingResult f = c.stage("skill fine-tuning (priors only)", [&] {
               return train_skills(c.demos(), tune, c.finetune_stage_dir("skills_finetuned", to_json(tune), pre), pre);
             });
-            return std::unique_ptr<BatchPolicy>(
-                make_skill_policy(f.model_path, "", c.demos(), spirl_options(SkillSource::StatePrior, max_batch)));
+            return c.skill_policy(spirl_spec(SkillSource::StatePrior, f.model_path), max_batch);
           },
           {skill_pretraining_stage()}};
 }
@@ -51,11 +53,12 @@ Method spirl_prior_finetune_method() {
 // to narrow to the task's order than FIST's future-conditioned prior: from one demo, the same
 // fine-tuned skills as FIST's one-shot run test that.
 Method spirl_one_shot_method() {
-  return {"spirl-one-shot", "SPiRL from one demo: the skills fine-tuned on the first demo alone (as fist-one-shot's)",
+  return {"spirl-one-shot", MethodOrigin::Paper, "SPiRL from one demo: the skills fine-tuned on the first demo alone (as fist-one-shot's)",
           [](MethodContext& c, int64_t max_batch) {
             const OneDemoSkills s = finetune_skills_on_one_demo(c);
-            return std::unique_ptr<BatchPolicy>(
-                make_skill_policy(s.model_path, "", s.demo, spirl_options(SkillSource::StatePrior, max_batch)));
+            PolicySpec spec = spirl_spec(SkillSource::StatePrior, s.model_path);
+            spec.first_demos = 1;  // s.demo
+            return c.skill_policy(spec, max_batch);
           },
           {skill_pretraining_stage()}};
 }

@@ -109,8 +109,9 @@ class AntControllerPolicy final : public BatchPolicy {
 // copy of the maze is set to it and stepped. It measures the skills apart from the demo look-up:
 // how well they walk when every target is one they can reach.
 Method ant_oracle_method(const AntMazeTaskConfig& config) {
-  return {"fist-oracle",
-          "FIST (oracle): the fine-tuned skills with the target where the noiseless controller is H steps ahead",
+  return {"fist-oracle", MethodOrigin::BeyondThePaper,
+          "FIST (oracle, beyond the paper, whose oracle is PointMaze's): the fine-tuned skills with the target where "
+          "the noiseless controller is H steps ahead",
           [config](MethodContext& c, int64_t max_batch) {
             FistPolicyOptions o;
             o.max_batch = max_batch;

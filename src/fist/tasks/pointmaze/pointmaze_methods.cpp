@@ -13,7 +13,7 @@
 namespace fist {
 
 Method fist_oracle_method(const PointMazeTaskConfig& task) {
-  return {"fist-oracle", "FIST (oracle): the target is where the noiseless waypoint controller is H steps ahead",
+  return {"fist-oracle", MethodOrigin::Paper, "FIST (oracle): the target is where the noiseless waypoint controller is H steps ahead",
           [task](MethodContext& c, int64_t max_batch) {
             FistPolicyOptions o;
             o.max_batch = max_batch;
@@ -35,7 +35,7 @@ Method fist_oracle_method(const PointMazeTaskConfig& task) {
 // paper does not give its noise level). The contrastive distance is FIST's own; the skills are
 // pretrained on the noisy data and fine-tuned on the demos.
 Method fist_noisy_data_method(const PointMazeTaskConfig& task) {
-  return {"fist-noisy-data", "FIST with skills pretrained on offline data with N(0, 1.5^2) action noise (3x)",
+  return {"fist-noisy-data", MethodOrigin::Paper, "FIST with skills pretrained on offline data with N(0, 1.5^2) action noise (3x)",
           [task](MethodContext& c, int64_t max_batch) {
             MazeDataConfig dc = pointmaze_data_config(c.budget(), c.base_seed());
             dc.action_noise = 1.5;
@@ -63,10 +63,10 @@ Method fist_noisy_data_method(const PointMazeTaskConfig& task) {
                                   c.finetune_stage_dir("skills_noisy_finetuned", to_json(tune), p.model_path),
                                   p.model_path);
             });
-            FistPolicyOptions po;
-            po.max_batch = max_batch;
-            return std::unique_ptr<BatchPolicy>(
-                make_skill_policy(f.model_path, c.finetuned_distance().model_path, c.demos(), po));
+            PolicySpec s;  // FIST's settings, re-selecting every step
+            s.skills = f.model_path;
+            s.distance_model = c.finetuned_distance().model_path;
+            return c.skill_policy(s, max_batch);
           },
           {distance_pretraining_stage()}};
 }

@@ -297,7 +297,7 @@ TEST(PointMazeTask, ReportComesFromTheResultFilesAndNamesTheMethodShown) {
   const std::string md = report_markdown(paper_task(), read, o.budget, "results.png", "replay");
   EXPECT_NE(md.find("| left | random starts | spirl |"), std::string::npos) << md;
   EXPECT_EQ(md.find("| left | random starts | fist |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| left | bc | 1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| left | bc | the paper's | 1 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 1089.76 | 0.74 |"), std::string::npos) << md;  // the paper's BC+FT beside ours
   const std::string png = o.work_dir + "/results.png";
   render_report_png(paper_task(), read, "replay", png);
