@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Compares the results of two `fist reproduce` work directories value by value: every result.json
-(without what says when, how long or which build: times, stages, code versions, origins) and every
+(without what says when, how long, where or which build: times, stages, model paths, code
+versions, origins; a training stage's result.json compares its final metrics) and every
 per-episode file (eval*.csv, starts*.csv, per_start*.csv, and eval*.json's episodes and start
 states; an episode's final_observation where both sides recorded it). Prints the files and values
 compared and every difference; exits 1 when any value differs or a file is on one side only.
@@ -13,7 +14,7 @@ import sys
 from pathlib import Path
 
 IGNORED = {"seconds", "wall_seconds", "stages", "code", "code_version", "origin", "env_steps_per_second",
-           "description"}
+           "description", "model_path"}
 
 
 def flatten(value, prefix=""):

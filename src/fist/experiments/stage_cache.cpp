@@ -1,12 +1,12 @@
 #include "fist/experiments/stage_cache.h"
 
-#include <cstdio>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
 
 #include "fist/common/atomic_file.h"
 #include "fist/common/file_lock.h"
+#include "fist/common/fingerprint.h"
 
 namespace fist {
 namespace fs = std::filesystem;
@@ -31,11 +31,10 @@ std::string keyed_dir(const std::string& base, const std::string& settings_json,
   nlohmann::json settings = nlohmann::json::parse(settings_json);
   settings.erase("threads");
   settings.erase("progress");
-  uint64_t h = 1469598103934665603ull;  // FNV-1a
-  for (const char c : settings.dump() + "|" + parent) h = (h ^ static_cast<unsigned char>(c)) * 1099511628211ull;
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-  return base + "-" + std::string(hex).substr(0, 8);
+  // FNV-1a from a basis of its own (the standard one less its last digit), kept: it names every
+  // cached stage of existing work directories.
+  const std::string text = settings.dump() + "|" + parent;
+  return base + "-" + hex64(fnv1a(text.data(), text.size(), 1469598103934665603ull)).substr(0, 8);
 }
 
 }  // namespace fist

@@ -11,6 +11,7 @@
 #include "fist/common/rng.h"
 #include "fist/models/allocator.h"
 #include "fist/models/torch_setup.h"
+#include "fist/models/model_file.h"
 #include "fist/training/checkpoint.h"
 #include "fist/training/training_loop.h"
 #include "fist/training/window_sampler.h"

@@ -16,6 +16,7 @@
 #include "fist/training/batches.h"
 #include "fist/models/radam.h"
 #include "fist/models/torch_setup.h"
+#include "fist/models/model_file.h"
 #include "fist/training/checkpoint.h"
 #include "fist/training/training_loop.h"
 #include "fist/training/window_sampler.h"

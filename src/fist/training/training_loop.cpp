@@ -8,6 +8,7 @@
 
 #include "fist/common/atomic_file.h"
 #include "fist/common/build_info.h"
+#include "fist/models/model_file.h"
 #include "fist/common/error.h"
 
 namespace fist {

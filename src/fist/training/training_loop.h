@@ -19,6 +19,8 @@
 #include "fist/common/file_lock.h"
 #include "fist/common/rng.h"
 #include "fist/training/checkpoint.h"
+#include "fist/training/loop_bookkeeping.h"
+#include "fist/training/run_directory.h"
 #include "fist/training/data_parallel.h"
 #include "fist/training/skill_trainer.h"  // TrainingHooks
 
