@@ -94,9 +94,16 @@ function(fist_torch_pch target)
 endfunction()
 
 # fist_<layer>: the .cpp files under src/fist/<layer>/ (tests and the executable's main excluded).
+# A task's commands (tasks/<name>/<name>_commands.cpp) sit beside the task, in the cli layer.
 function(fist_layer layer)
   cmake_parse_arguments(L "" "" "DEPS" ${ARGN})
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS src/fist/${layer}/*.cpp)
+  if(layer STREQUAL "cli")
+    file(GLOB task_commands CONFIGURE_DEPENDS src/fist/tasks/*/*_commands.cpp)
+    list(APPEND sources ${task_commands})
+  elseif(layer STREQUAL "tasks")
+    list(FILTER sources EXCLUDE REGEX "src/fist/tasks/[^/]+/[^/]+_commands\\.cpp$")
+  endif()
   list(FILTER sources EXCLUDE REGEX "_test\\.cpp$")
   list(FILTER sources EXCLUDE REGEX "src/fist/cli/main\\.cpp$")
   if(sources)

@@ -3,8 +3,9 @@
 #
 # The layers, lowest first; each may include its own folder and the layers listed for it. Under
 # tasks/, a task folder (tasks/<name>/) may include itself but no other task; tasks/registry.* may
-# include every task. Tests (*_test.cpp) sit outside the library graph: a test of a generic layer
-# may use a task's data generator to exercise it.
+# include every task. A task's commands (tasks/<name>/<name>_commands.cpp: `fist <name> ...`) sit
+# beside the task but belong to the cli layer, and use no other task. Tests (*_test.cpp) sit outside
+# the library graph: a test of a generic layer may use a task's data generator to exercise it.
 set(allowed_common "")
 set(allowed_data "common")
 set(allowed_envs "common")
@@ -33,18 +34,22 @@ foreach(rel ${sources})
   set(own_task "")
   if(layer STREQUAL "tasks" AND rel MATCHES "^tasks/([^/]+)/")
     set(own_task "${CMAKE_MATCH_1}")
+    if(rel MATCHES "^tasks/[^/]+/[^/]+_commands\\.cpp$")
+      set(layer "cli")
+    endif()
   endif()
   file(STRINGS "${SOURCE_DIR}/fist/${rel}" includes REGEX "^[ \t]*#[ \t]*include[ \t]*\"fist/")
   foreach(line ${includes})
     string(REGEX MATCH "\"fist/([^\"]+)\"" _ "${line}")
     set(target "${CMAKE_MATCH_1}")
     string(REGEX MATCH "^[^/]+" target_layer "${target}")
-    if(target_layer STREQUAL layer)
-      if(layer STREQUAL "tasks" AND NOT own_task STREQUAL "" AND target MATCHES "^tasks/([^/]+)/")
-        if(NOT CMAKE_MATCH_1 STREQUAL own_task)
-          string(APPEND problems "  src/fist/${rel}: includes fist/${target} (task '${own_task}' may not use task '${CMAKE_MATCH_1}')\n")
-        endif()
+    if(NOT own_task STREQUAL "" AND target MATCHES "^tasks/([^/]+)/")
+      if(NOT CMAKE_MATCH_1 STREQUAL own_task)
+        string(APPEND problems "  src/fist/${rel}: includes fist/${target} (task '${own_task}' may not use task '${CMAKE_MATCH_1}')\n")
       endif()
+      continue()
+    endif()
+    if(target_layer STREQUAL layer)
       continue()
     endif()
     list(FIND allowed_${layer} "${target_layer}" ok)

@@ -1,6 +1,7 @@
 #pragma once
-// The `fist` command table. Each command group lives in its own file (maze_commands.cpp,
-// dataset_commands.cpp, ...) and takes the arguments after its name.
+// The `fist` command table. Each command group lives in its own file (dataset_commands.cpp, ...;
+// a task's own, `fist maze|antmaze|kitchen ...`, beside the task: tasks/<name>/<name>_commands.cpp)
+// and takes the arguments after its name.
 #include <functional>
 #include <optional>
 #include <string>
