@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 IGNORED = {"seconds", "wall_seconds", "stages", "code", "code_version", "origin", "env_steps_per_second",
-           "description", "model_path"}
+           "description", "model_path", "experiment"}
 
 
 def flatten(value, prefix=""):

@@ -5,10 +5,13 @@
 #include <filesystem>
 #include <optional>
 
+#include <nlohmann/json.hpp>
+
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
+#include "fist/experiments/experiment_spec.h"
 #include "fist/experiments/report.h"
 #include "fist/tasks/registry.h"
 #include "fist/training/data_parallel_settings.h"
@@ -57,6 +60,41 @@ std::string check_finetune(const std::string& finetune) {
   return finetune;
 }
 
+// The experiment the flags describe (every variant's but for o.variant).
+ReproductionOptions options_from_flags(const Task& task, const Args& args) {
+  ReproductionOptions o;
+  std::map<std::string, std::string> data_options;
+  for (const auto& option : task.data_options())
+    if (!args.str(option.name).empty()) data_options[option.name] = args.str(option.name);
+  o.budget = with_data_options(task.budget(args.str("budget")), data_options);
+  o.work_dir = args.str("work-dir") + "/" + o.budget.name;
+  o.seed = args.seed("seed");
+  o.threads = static_cast<int>(args.integer("threads"));
+  o.finetune = check_finetune(args.str("finetune"));
+  o.finetune_epochs = finetune_epochs_option(args, o.budget);
+  o.progress = !args.is_set("quiet");
+  o.methods = parse_method_list(task_method_list(task), args.str("methods"));
+  o.seeds = static_cast<int>(args.integer("seeds"));
+  o.demos_file = args.str("demos");
+  o.jobs = static_cast<int>(args.integer("jobs"));
+  if (o.seeds < 1) throw UsageError("--seeds must be at least 1, got " + args.str("seeds"));
+  if (!args.str("starts").empty()) o.budget.eval_starts = static_cast<int>(args.integer("starts"));
+  if (!args.str("runs").empty()) o.budget.eval_runs = static_cast<int>(args.integer("runs"));
+  if (o.budget.eval_starts < 1 || o.budget.eval_runs < 1)
+    throw UsageError("--starts and --runs must be at least 1, got " + std::to_string(o.budget.eval_starts) + " and " +
+                     std::to_string(o.budget.eval_runs));
+  return o;
+}
+
+// An experiment file: experiment.json beside a result.json, or a result.json (its "experiment").
+ReproductionOptions read_experiment_file(const Task& task, const std::string& path) {
+  const std::string text = read_text_file(path);
+  const auto j = nlohmann::json::parse(text, nullptr, false);
+  if (!j.is_discarded() && j.is_object() && j.contains("experiment") && j.contains("methods"))
+    return experiment_from_json(task, j.at("experiment").dump(), path + " (its experiment)");
+  return experiment_from_json(task, text, path);
+}
+
 }  // namespace
 
 std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv& argv) {
@@ -84,6 +122,9 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
       .option("jobs", "1",
               "processes running the seeds at once (each seed on one of them, the same results as one process; "
               "shared stages trained once)")
+      .option("experiment", "",
+              "an experiment file instead of the flags that decide the results: experiment.json beside a result.json, "
+              "or a result.json (the experiment that wrote it)", "FILE")
       .option("worker-seeds", "", "internal (set by --jobs): run only these comma-separated seeds, as a worker")
       .option("worker-result", "", "internal (set by --jobs): where a worker writes its results", "FILE")
       .flag("quiet", "no progress lines");
@@ -98,23 +139,24 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
   if (!args.str("demos").empty() && args.str(kind) == "all")
     throw UsageError("--demos holds the demos of one " + kind + ": name it with --" + kind + " instead of all");
   std::vector<std::string> variants = task.variants();
-  if (args.str(kind) != "all") variants = {task.variant_named(args.str(kind))};
   ReproductionOptions o;
-  std::map<std::string, std::string> data_options;
-  for (const auto& option : task.data_options())
-    if (!args.str(option.name).empty()) data_options[option.name] = args.str(option.name);
-  o.budget = with_data_options(task.budget(args.str("budget")), data_options);
-  o.work_dir = args.str("work-dir") + "/" + o.budget.name;
-  o.seed = args.seed("seed");
-  o.threads = static_cast<int>(args.integer("threads"));
-  o.finetune = check_finetune(args.str("finetune"));
-  o.finetune_epochs = finetune_epochs_option(args, o.budget);
-  o.progress = !args.is_set("quiet");
-  o.methods = parse_method_list(task_method_list(task), args.str("methods"));
-  o.seeds = static_cast<int>(args.integer("seeds"));
-  o.demos_file = args.str("demos");
-  o.jobs = static_cast<int>(args.integer("jobs"));
-  if (o.jobs < 1) throw UsageError("--jobs must be at least 1, got " + args.str("jobs"));
+  if (!args.str("experiment").empty()) {
+    // The experiment's file holds every setting that decides the results.
+    std::vector<std::string> flags = {kind,    "budget", "work-dir", "seed",   "threads", "finetune", "finetune-epochs",
+                                      "methods", "seeds", "starts",  "runs",   "demos"};
+    for (const auto& option : task.data_options()) flags.push_back(option.name);
+    for (const auto& flag : flags)
+      if (args.given(flag))
+        throw UsageError("--" + flag + " beside --experiment: the experiment file sets it (edit the file instead)");
+    o = read_experiment_file(task, args.str("experiment"));
+    if (args.given("jobs")) o.jobs = static_cast<int>(args.integer("jobs"));
+    if (args.is_set("quiet")) o.progress = false;
+    variants = {o.variant};
+  } else {
+    if (args.str(kind) != "all") variants = {task.variant_named(args.str(kind))};
+    o = options_from_flags(task, args);
+  }
+  if (o.jobs < 1) throw UsageError("--jobs must be at least 1, got " + std::to_string(o.jobs));
   if (!args.str("worker-seeds").empty()) {
     for (const auto& item : split_list(args.str("worker-seeds"))) {
       try {
@@ -130,30 +172,13 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
     if (o.worker_result.empty()) throw UsageError("--worker-seeds needs --worker-result FILE");
     if (variants.size() != 1) throw UsageError("--worker-seeds runs one " + kind + ": name it with --" + kind);
   }
-  // A worker is this command again for some seeds, with every setting that decides its results.
-  // (It reads the options when called, after every override below.)
-  o.worker_command = [&args, &task, kind, &o](const std::string& variant, const std::vector<uint64_t>& seeds,
-                                             const std::string& result_file) {
-    const Budget& budget = o.budget;
-    std::vector<std::string> argv = {std::filesystem::read_symlink("/proc/self/exe").string(),
-                                     "reproduce", task.name(), "--" + kind, variant,
-                                     "--budget", budget.name, "--work-dir", args.str("work-dir"),
-                                     "--seed", args.str("seed"), "--threads", args.str("threads"),
-                                     "--finetune", args.str("finetune"), "--methods", args.str("methods"),
-                                     "--seeds", args.str("seeds"), "--starts", std::to_string(budget.eval_starts),
-                                     "--runs", std::to_string(budget.eval_runs),
-                                     "--worker-seeds", seed_list(seeds), "--worker-result", result_file};
-    if (o.finetune_epochs > 0) argv.insert(argv.end(), {"--finetune-epochs", std::to_string(o.finetune_epochs)});
-    if (!args.str("demos").empty()) argv.insert(argv.end(), {"--demos", args.str("demos")});
-    for (const auto& [name, value] : budget.data_options) argv.insert(argv.end(), {"--" + name, value});
-    return argv;
+  // A worker runs the experiment's file for some seeds.
+  o.worker_command = [&task](const std::string& experiment_file, const std::vector<uint64_t>& seeds,
+                             const std::string& result_file) {
+    return std::vector<std::string>{std::filesystem::read_symlink("/proc/self/exe").string(),
+                                    "reproduce", task.name(), "--experiment", experiment_file,
+                                    "--worker-seeds", seed_list(seeds), "--worker-result", result_file};
   };
-  if (o.seeds < 1) throw UsageError("--seeds must be at least 1, got " + args.str("seeds"));
-  if (!args.str("starts").empty()) o.budget.eval_starts = static_cast<int>(args.integer("starts"));
-  if (!args.str("runs").empty()) o.budget.eval_runs = static_cast<int>(args.integer("runs"));
-  if (o.budget.eval_starts < 1 || o.budget.eval_runs < 1)
-    throw UsageError("--starts and --runs must be at least 1, got " + std::to_string(o.budget.eval_starts) + " and " +
-                std::to_string(o.budget.eval_runs));
   std::vector<VariantResult> results;
   for (const auto& v : variants) {
     o.variant = v;

@@ -188,7 +188,14 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
   }
   md += " time |\n" + rule + "---|\n";
   for (const auto& r : results) {
-    for (const auto& m : r.methods) {
+    // Grouped by origin (the paper's, the authors' code, beyond the paper, unrecorded), each group in
+    // the run's order.
+    std::vector<const MethodResult*> grouped;
+    for (const char* origin : {"paper", "authors", "beyond-the-paper", ""})
+      for (const auto& m : r.methods)
+        if (m.origin == origin) grouped.push_back(&m);
+    for (const MethodResult* shown_method : grouped) {
+      const MethodResult& m = *shown_method;
       md += "| " + r.variant + " | " + m.method + " | " + origin_text(m.origin) + " | " + std::to_string(m.seeds.size()) +
             " |";
       for (size_t p = 0; p < protocols.size(); ++p)

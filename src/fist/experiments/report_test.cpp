@@ -212,4 +212,24 @@ TEST(ResultFile, RoundTripsTheCodeVersionsAndOrigins) {
   }
 }
 
+// The every-method table groups the methods by origin: the paper's, the authors' code's, then
+// this project's beyond the paper, each named so.
+TEST(Report, TheEveryMethodTableGroupsMethodsByOrigin) {
+  const auto task = make_pointmaze_task();
+  MethodResult anywhere = method("fist-anywhere", 280, 10, 1.0), fist = method("fist", 300, 10, 1.0),
+               prior_ft = method("spirl-prior-ft", 900, 10, 0.1);
+  anywhere.origin = "beyond-the-paper";
+  fist.origin = "paper";
+  prior_ft.origin = "authors";
+  const std::string md = report_markdown(*task, {left_with({anywhere, fist, prior_ft})}, task->budget("quick"), "r.png",
+                                         "replay");
+  const size_t a = md.find("| left | fist | the paper's | 3 |"), b = md.find("| left | spirl-prior-ft | the authors' code | 3 |"),
+               c = md.find("| left | fist-anywhere | beyond the paper | 3 |");
+  ASSERT_NE(a, std::string::npos) << md;
+  ASSERT_NE(b, std::string::npos) << md;
+  ASSERT_NE(c, std::string::npos) << md;
+  EXPECT_LT(a, b);
+  EXPECT_LT(b, c);
+}
+
 }  // namespace fist

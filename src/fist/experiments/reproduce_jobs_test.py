@@ -3,6 +3,7 @@ bit, and a worker that fails stops the run with an error naming its seed and its
 import json
 import os
 import pathlib
+import re
 import subprocess
 
 import pytest
@@ -38,8 +39,8 @@ def test_two_jobs_give_the_results_of_one_process(tmp_path):
         assert (results_of(tmp_path / "two") / table).read_text() == (results_of(tmp_path / "one") / table).read_text()
     # Seed 1 ran in the worker: its evaluation files are there, its hand-over file is gone.
     assert (results_of(tmp_path / "two") / "fist" / "seed1" / "eval.json").exists()
-    assert (results_of(tmp_path / "two") / "worker1.log").exists()
-    assert not (results_of(tmp_path / "two") / "worker1.json").exists()
+    assert len(list(results_of(tmp_path / "two").glob("worker1.*.log"))) == 1
+    assert not list(results_of(tmp_path / "two").glob("worker1.*.json"))
     # Each process began with another shared stage: the worker trained the distance while the first
     # process trained the skills (the worker's stages follow the first process's in the list).
     stages = [s["stage"] for s in b["stages"]]
@@ -47,6 +48,31 @@ def test_two_jobs_give_the_results_of_one_process(tmp_path):
     assert len(begins) == 2, stages
     assert stages[begins[0]] == "skill pretraining", stages
     assert stages[begins[1]] == "distance pretraining", stages
+    # The worker ran the experiment the first process wrote down (a file gone when it is done), which
+    # result.json embeds.
+    assert not list(results_of(tmp_path / "two").glob("experiment.*.json"))
+    experiment = b["experiment"]
+    assert (experiment["methods"], experiment["seeds"], experiment["jobs"]) == (["fist", "bc"], 3, 2)
+    assert experiment["budget"]["name"] == "smoke" and experiment["variant"] == "left"
+
+
+def test_an_experiment_file_reruns_the_experiment_and_takes_no_flag_it_sets(tmp_path):
+    first = reproduce(tmp_path / "one", "--seeds", "1")
+    assert first.returncode == 0, first.stderr
+    result = results_of(tmp_path / "one") / "result.json"
+    before = json.loads(result.read_text())
+    # From the result.json: every stage cached, the same numbers.
+    again = subprocess.run([FIST, "reproduce", "pointmaze", "--experiment", str(result)], capture_output=True,
+                           text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    after = json.loads(result.read_text())
+    trained = [s for s in after["stages"] if not s["stage"].startswith("evaluation")]
+    assert len(trained) >= 6 and all(s["cached"] for s in trained), trained
+    assert after["methods"]["fist"]["seeds"] == before["methods"]["fist"]["seeds"]
+    # A flag that the file sets is refused, naming it.
+    mixed = subprocess.run([FIST, "reproduce", "pointmaze", "--experiment", str(result), "--seeds", "2"],
+                           capture_output=True, text=True, timeout=60)
+    assert mixed.returncode == 2 and "--seeds beside --experiment" in mixed.stderr, mixed.stderr
 
 
 def test_a_failed_worker_stops_the_run_naming_its_seed_and_log(tmp_path):
@@ -57,7 +83,7 @@ def test_a_failed_worker_stops_the_run_naming_its_seed_and_log(tmp_path):
     done = reproduce(tmp_path, "--jobs", "2")
     assert done.returncode != 0
     assert "worker process for seed 1 failed" in done.stderr
-    assert "worker1.log" in done.stderr
+    assert re.search(r"worker1\.\d+\.log", done.stderr), done.stderr
 
 
 def test_a_worker_seed_outside_the_run_is_an_error(tmp_path):

@@ -1,5 +1,7 @@
 #include "fist/experiments/reproduction.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +20,7 @@
 #include "fist/common/progress.h"
 #include "fist/evaluation/policy_fit.h"
 #include "fist/data/hdf5_io.h"
+#include "fist/experiments/experiment_spec.h"
 #include "fist/experiments/per_start_table.h"
 #include "fist/experiments/seed_workers.h"
 #include "fist/experiments/stage_cache.h"
@@ -149,6 +152,7 @@ class VariantPipeline {
   nlohmann::json worker_rows_ = nlohmann::json::array();  // a worker's per-start means, for its parent
   std::vector<uint64_t> seeds_, own_seeds_;
   std::vector<SeedWorker> workers_;
+  std::string experiment_file_;  // the workers' experiment
 };
 
 VariantPipeline::VariantPipeline(const Task& task, const ReproductionOptions& options)
@@ -187,6 +191,7 @@ VariantPipeline::VariantPipeline(const Task& task, const ReproductionOptions& op
   result_.finetune = o_.finetune;
   result_.seed = o_.seed;
   result_.code = build_info_json().dump();
+  result_.experiment = experiment_json(task, o_);
   per_start_.resize(protocols_.size());
 }
 
@@ -280,7 +285,10 @@ void VariantPipeline::choose_seeds() {
   own_seeds_ = is_worker_ ? o_.worker_seeds : seeds_;
   if (!is_worker_ && o_.jobs > 1 && seeds_.size() > 1) {
     if (!o_.worker_command) throw Error(who_ + ": jobs > 1 needs a command that starts a worker process");
-    own_seeds_ = start_seed_workers(o_, seeds_, out_dir_, workers_);
+    // The workers' experiment is this one, as a file of this process's (removed when they are done).
+    experiment_file_ = out_dir_ + "/experiment." + std::to_string(::getpid()) + ".json";
+    write_text_atomically(experiment_file_, result_.experiment);
+    own_seeds_ = start_seed_workers(o_, experiment_file_, seeds_, out_dir_, workers_);
   }
 }
 
@@ -416,6 +424,7 @@ void VariantPipeline::merge_workers() {
     result_.stages.insert(result_.stages.end(), part.stages.begin(), part.stages.end());
     fs::remove(w.result_file);
   }
+  if (!experiment_file_.empty()) fs::remove(experiment_file_);
 }
 
 // 3. The per-start table of every protocol: one row per seed and start, this run's methods.

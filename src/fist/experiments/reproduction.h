@@ -34,11 +34,12 @@ struct ReproductionOptions {
   // Processes that run the seeds at once (seed k of the list goes to process k mod jobs; 1: this
   // process alone). Results are those of one process to the bit: each seed trains and evaluates
   // alone on its own seed, and a shared stage is trained once, the others waiting for it. Process
-  // k > 0 runs worker_command(variant, its seeds, a result file), which must run this reproduction
-  // with worker_seeds and worker_result set (`fist reproduce --worker-seeds ... --worker-result`),
-  // its output going to <results dir>/worker<k>.log.
+  // k > 0 runs worker_command(the experiment's file, its seeds, a result file), which must run the
+  // experiment in that file (<results dir>/experiment.<pid>.json, experiments/experiment_spec.h)
+  // with worker_seeds and worker_result set (`fist reproduce --experiment FILE --worker-seeds ...
+  // --worker-result ...`), its output going to <results dir>/worker<k>.<pid>.log.
   int jobs = 1;
-  std::function<std::vector<std::string>(const std::string& variant, const std::vector<uint64_t>& seeds,
+  std::function<std::vector<std::string>(const std::string& experiment_file, const std::vector<uint64_t>& seeds,
                                          const std::string& result_file)>
       worker_command;
   // A worker: runs only these seeds (no reference policy) and writes its results to worker_result

@@ -99,6 +99,7 @@ std::string result_json(const VariantResult& r) {
   if (!r.budget_settings.empty()) out["budget_settings"] = nlohmann::json::parse(r.budget_settings);
   if (!r.inputs.empty()) out["inputs"] = nlohmann::json::parse(r.inputs);
   if (!r.code.empty()) out["code"] = nlohmann::json::parse(r.code);
+  if (!r.experiment.empty()) out["experiment"] = nlohmann::json::parse(r.experiment);
   return out.dump(2) + "\n";
 }
 
@@ -127,6 +128,7 @@ VariantResult read_result(const Task& task, const std::vector<std::string>& orde
     if (j.contains("budget_settings")) r.budget_settings = j.at("budget_settings").dump();
     if (j.contains("inputs")) r.inputs = j.at("inputs").dump();
     if (j.contains("code")) r.code = j.at("code").dump();
+    if (j.contains("experiment")) r.experiment = j.at("experiment").dump();
     r.seed = j.at("seed").get<uint64_t>();
     // The task's protocols and metrics, in its order; each must be in the file.
     const auto has = [](const nlohmann::json& list, const std::string& name) {

@@ -62,6 +62,8 @@ struct VariantResult {
   uint64_t seed = 0;
   // build_info_json of the fist that last wrote the file, as a JSON object ("" in older files).
   std::string code;
+  // The experiment that last wrote it (experiments/experiment_spec.h), as a JSON object ("" in older files).
+  std::string experiment;
 
   const MethodResult* find(const std::string& method) const;
 };

@@ -75,18 +75,21 @@ std::string file_tail(const std::string& path, size_t chars) {
 
 }  // namespace
 
-std::vector<uint64_t> start_seed_workers(const ReproductionOptions& o, const std::vector<uint64_t>& seeds,
-                                         const std::string& out_dir, std::vector<SeedWorker>& workers) {
+std::vector<uint64_t> start_seed_workers(const ReproductionOptions& o, const std::string& experiment_file,
+                                         const std::vector<uint64_t>& seeds, const std::string& out_dir,
+                                         std::vector<SeedWorker>& workers) {
   const size_t jobs = std::min(static_cast<size_t>(o.jobs), seeds.size());
   workers.resize(jobs - 1);
   std::vector<uint64_t> own;
   for (size_t i = 0; i < seeds.size(); ++i) (i % jobs == 0 ? own : workers[i % jobs - 1].seeds).push_back(seeds[i]);
   for (size_t k = 0; k < workers.size(); ++k) {
     SeedWorker& w = workers[k];
-    w.result_file = out_dir + "/worker" + std::to_string(k + 1) + ".json";
-    w.log = out_dir + "/worker" + std::to_string(k + 1) + ".log";
+    // Named by this process too: two commands on one work directory each have their workers.
+    const std::string name = out_dir + "/worker" + std::to_string(k + 1) + "." + std::to_string(::getpid());
+    w.result_file = name + ".json";
+    w.log = name + ".log";
     fs::remove(w.result_file);
-    w.process = std::make_unique<WorkerProcess>(o.worker_command(o.variant, w.seeds, w.result_file), w.log);
+    w.process = std::make_unique<WorkerProcess>(o.worker_command(experiment_file, w.seeds, w.result_file), w.log);
     if (o.progress)
       std::fprintf(stderr, "== %s: seed %s in worker process %zu (its progress: %s)\n", o.variant.c_str(),
                    seed_list(w.seeds).c_str(), k + 1, w.log.c_str());

@@ -32,14 +32,15 @@ class WorkerProcess {
 
 struct SeedWorker {
   std::vector<uint64_t> seeds;
-  std::string result_file, log;  // <out_dir>/worker<k>.json and .log
+  std::string result_file, log;  // <out_dir>/worker<k>.<pid of the starting process>.json and .log
   std::unique_ptr<WorkerProcess> process;
 };
 
 // Shares `seeds` among min(jobs, seeds) processes (seed i to process i mod jobs): returns this
-// process's share and starts a worker for each other one (`o.worker_command`).
-std::vector<uint64_t> start_seed_workers(const ReproductionOptions& o, const std::vector<uint64_t>& seeds,
-                                         const std::string& out_dir, std::vector<SeedWorker>& workers);
+// process's share and starts a worker for each other one (`o.worker_command` on `experiment_file`).
+std::vector<uint64_t> start_seed_workers(const ReproductionOptions& o, const std::string& experiment_file,
+                                         const std::vector<uint64_t>& seeds, const std::string& out_dir,
+                                         std::vector<SeedWorker>& workers);
 // Waits for `w` and returns the results it handed over; throws fist::Error with the end of its log
 // when it failed. `who` names the run in errors.
 nlohmann::json wait_for_worker(SeedWorker& w, const std::string& who);
