@@ -7,9 +7,9 @@
 #include <memory>
 #include <vector>
 
-#include "fist/agents/batch_policy.h"
-#include "fist/agents/demo_lookup.h"
-#include "fist/agents/dense_network.h"
+#include "fist/runtime/batch_policy.h"
+#include "fist/runtime/demo_lookup.h"
+#include "fist/runtime/dense_network.h"
 #include "fist/common/rng.h"
 
 namespace fist {

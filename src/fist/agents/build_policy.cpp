@@ -1,7 +1,14 @@
 #include "fist/agents/build_policy.h"
 
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
 #include "fist/agents/load_networks.h"
+#include "fist/agents/pooled_demos.h"
+#include "fist/common/build_info.h"
 #include "fist/common/error.h"
+#include "fist/common/fingerprint.h"
 #include "fist/data/hdf5_io.h"
 
 namespace fist {
@@ -20,35 +27,71 @@ FistPolicyOptions policy_options(const PolicySpec& s, int64_t max_batch) {
   return o;
 }
 
+// The demos the look-up pools: all, or the first few (a one-shot policy's) copied into `first`.
+const Dataset* pooled_demos_of(const PolicySpec& spec, const PolicyInputs& in, Dataset& first) {
+  if (!in.demos) throw Error("build_policy: no demos given");
+  if (spec.first_demos <= 0) return in.demos;
+  auto episodes = split_episodes(*in.demos);
+  if (static_cast<int64_t>(episodes.size()) < spec.first_demos)
+    throw Error(in.name_of("first_demos") + ": " + std::to_string(spec.first_demos) + " demos asked for, the demos hold " +
+                std::to_string(episodes.size()));
+  episodes.resize(static_cast<size_t>(spec.first_demos));
+  first = select_episodes(*in.demos, episodes);
+  return &first;
+}
+
+// The distance model a spec reads: for a learned look-up or plan, else none.
+std::string distance_model_of(const PolicySpec& spec) {
+  const bool learned = spec.lookup == LookupDistance::Learned && spec.z_from != SkillSource::StatePrior;
+  const bool plan_learned = spec.plan && spec.plan->distance == LookupDistance::Learned;
+  return learned || plan_learned ? spec.distance_model : std::string();
+}
+
+nlohmann::ordered_json source_file(const std::string& path) {
+  return {{"path", std::filesystem::absolute(path).lexically_normal().string()}, {"fnv1a", file_fingerprint(path)}};
+}
+
 }  // namespace
+
+PolicyBundle policy_bundle(const PolicySpec& spec, const PolicyInputs& in) {
+  if (spec.plan)
+    throw Error(in.name_of("plan.data") + ": a policy bundle holds FIST's and SPiRL's policies (and their look-up "
+                "ablations); FIST from anywhere's plan is not exported yet");
+  Dataset first;
+  const Dataset* demos = pooled_demos_of(spec, in, first);
+  const std::string distance_path = distance_model_of(spec);
+  PolicyBundle b;
+  b.networks = load_fist_networks(spec.skills, distance_path);
+  if (in.check_sizes) in.check_sizes(in.name_of("skills") + " " + spec.skills, b.networks.state_dim, b.networks.action_dim);
+  // Only the networks the policy runs: the inverse model or the prior, the encoder for a learned look-up.
+  if (spec.z_from == SkillSource::InverseLookahead) b.networks.state_prior = DenseNetwork{};
+  else b.networks.inverse = DenseNetwork{};
+  if (spec.z_from != SkillSource::StatePrior) b.demos = pooled_demos(*demos);
+  b.options = policy_options(spec, 1);
+  b.provenance["spec"] = to_json(spec);
+  b.provenance["code_version"] = build_info().version;
+  nlohmann::ordered_json sources = {{"skills", source_file(spec.skills)}};
+  if (!distance_path.empty()) sources["distance_model"] = source_file(distance_path);
+  if (!spec.demos.empty()) sources["demos"] = source_file(spec.demos);
+  b.provenance["sources"] = sources.dump();
+  return b;
+}
 
 BuiltPolicy build_policy(const PolicySpec& spec, const PolicyInputs& in) {
   if (!in.demos) throw Error("build_policy: no demos given");
   const auto name = [&](const std::string& key) { return in.name_of(key); };
   BuiltPolicy built;
   built.spec = spec;
-  const bool learned = spec.lookup == LookupDistance::Learned && spec.z_from != SkillSource::StatePrior;
-  const bool plan_learned = spec.plan && spec.plan->distance == LookupDistance::Learned;
-  const std::string distance_path = learned || plan_learned ? spec.distance_model : std::string();
-  // The demos the look-up pools: all, or the first few (a one-shot policy's).
+  const std::string distance_path = distance_model_of(spec);
   Dataset first;
-  const Dataset* demos = in.demos;
-  if (spec.first_demos > 0) {
-    auto episodes = split_episodes(*in.demos);
-    if (static_cast<int64_t>(episodes.size()) < spec.first_demos)
-      throw Error(name("first_demos") + ": " + std::to_string(spec.first_demos) + " demos asked for, the demos hold " +
-                  std::to_string(episodes.size()));
-    episodes.resize(static_cast<size_t>(spec.first_demos));
-    first = select_episodes(*in.demos, episodes);
-    demos = &first;
-  }
+  const Dataset* demos = pooled_demos_of(spec, in, first);
   FistNetworks networks = load_fist_networks(spec.skills, distance_path);
   if (in.check_sizes) in.check_sizes(name("skills") + " " + spec.skills, networks.state_dim, networks.action_dim);
   const DenseNetwork distance_encoder = networks.distance_encoder;  // empty without a distance model
   FistPolicyOptions o = policy_options(spec, in.max_batch);
   std::unique_ptr<FistPolicy> fist;
   try {
-    fist = std::make_unique<FistPolicy>(std::move(networks), *demos, split_episodes(*demos), o);
+    fist = std::make_unique<FistPolicy>(std::move(networks), pooled_demos(*demos), o);
   } catch (const Error& e) {
     throw Error(name("skills") + " " + spec.skills + ": " + e.what());
   }
@@ -86,7 +129,7 @@ BuiltPolicy build_policy(const PolicySpec& spec, const PolicyInputs& in) {
     if (in.check_sizes)
       in.check_sizes(name("plan.skills") + " " + p.skills, plan_networks.state_dim, plan_networks.action_dim);
     try {
-      off_demo = std::make_unique<FistPolicy>(std::move(plan_networks), *demos, split_episodes(*demos), o);
+      off_demo = std::make_unique<FistPolicy>(std::move(plan_networks), pooled_demos(*demos), o);
     } catch (const Error& e) {
       throw Error(name("plan.skills") + " " + p.skills + ": " + e.what());
     }

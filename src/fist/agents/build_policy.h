@@ -10,6 +10,7 @@
 #include "fist/agents/from_anywhere_policy.h"
 #include "fist/agents/policy_spec.h"
 #include "fist/data/dataset.h"
+#include "fist/runtime/policy_bundle.h"
 
 namespace fist {
 
@@ -32,5 +33,10 @@ struct BuiltPolicy {
 };
 
 BuiltPolicy build_policy(const PolicySpec& spec, const PolicyInputs& inputs);
+
+// The policy bundle (runtime/policy_bundle.h) of a spec without a plan: its networks, the demos it
+// pools and its settings, with the spec, the code version and the source files' paths and
+// fingerprints as provenance. Write it with write_policy_bundle.
+PolicyBundle policy_bundle(const PolicySpec& spec, const PolicyInputs& inputs);
 
 }  // namespace fist

@@ -1,8 +1,8 @@
 #pragma once
 // Exports trained torch modules to the plain float networks the control loop runs (see
 // dense_network.h): BatchNorm in inference mode is folded into the linear layer before it.
-#include "fist/agents/dense_network.h"
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/dense_network.h"
+#include "fist/runtime/fist_policy.h"
 #include "fist/models/action_policy.h"
 #include "fist/models/block_mlp.h"
 #include "fist/models/distance_model.h"

@@ -7,8 +7,9 @@
 #include <functional>
 #include <new>
 
+#include "fist/agents/pooled_demos.h"
 #include "fist/agents/export_networks.h"
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/fist_policy.h"
 #include "fist/models/torch_setup.h"
 
 // Counts operator new calls made on this thread while counting is on. Replacing the global
@@ -74,7 +75,7 @@ TEST(FistControlStep, ActAllocatesNothing) {
       o.distance = learned ? LookupDistance::Learned : LookupDistance::Euclidean;
       o.half_precision_weights = half;
       o.max_batch = 4;
-      FistPolicy policy(networks(learned), demos, split_episodes(demos), o);
+      FistPolicy policy(networks(learned), pooled_demos(demos), o);
       for (int64_t b = 0; b < 4; ++b) policy.reset(b, 11 + b);
       double obs[16] = {1, 0.2, 0, 0, 3, 0.1, 0, 0, 5, 0, 0.3, 0, 7, -0.1, 0, 0.2};
       double act[8];
@@ -101,7 +102,7 @@ TEST(FistControlStep, SkillIsReselectedEveryKSteps) {
     FistPolicyOptions o;
     o.distance = LookupDistance::Euclidean;
     o.reselect_every = k;
-    FistPolicy policy(networks(false), demos, split_episodes(demos), o);
+    FistPolicy policy(networks(false), pooled_demos(demos), o);
     policy.reset(5);
     const double obs[4] = {2.0, 0.1, 0.0, 0.0};
     std::vector<std::array<double, 2>> actions;

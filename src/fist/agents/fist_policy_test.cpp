@@ -1,4 +1,5 @@
-#include "fist/agents/fist_policy.h"
+#include "fist/agents/pooled_demos.h"
+#include "fist/runtime/fist_policy.h"
 
 #include <gtest/gtest.h>
 
@@ -66,7 +67,7 @@ TEST(FistPolicy, LookAheadPicksTheNearestDemoStateAndClampsAtTheDemoEnd) {
   FistPolicyOptions o;
   o.distance = LookupDistance::Euclidean;
   o.horizon = 3;
-  FistPolicy policy(export_fist_networks(*model, nullptr), demos, split_episodes(demos), o);
+  FistPolicy policy(export_fist_networks(*model, nullptr), pooled_demos(demos), o);
   EXPECT_EQ(policy.demo_state_count(), 15);
   const double near_four[4] = {4.2, 0.0, 0.0, 0.0};
   const int64_t i = policy.nearest_demo_state(near_four);
@@ -85,7 +86,7 @@ TEST(FistPolicy, LearnedLookupUsesTheEmbedding) {
   auto distance = DistanceModel(DistanceModelConfig::for_state_dim(4));
   const Dataset demos = line_demos();
   FistPolicyOptions o;
-  FistPolicy policy(export_fist_networks(*model, distance.get()), demos, split_episodes(demos), o);
+  FistPolicy policy(export_fist_networks(*model, distance.get()), pooled_demos(demos), o);
   // The nearest pooled state under ||h(s) - h(s')||^2, computed with torch.
   torch::NoGradGuard no_grad;
   const double obs[4] = {50.0, 1.0, 0.5, -0.5};
@@ -102,7 +103,7 @@ TEST(FistPolicy, SameSeedSameActionsAndReselectionInterval) {
   o.distance = LookupDistance::Euclidean;
   o.reselect_every = 5;
   o.max_batch = 2;
-  FistPolicy a(export_fist_networks(*model, nullptr), demos, split_episodes(demos), o);
+  FistPolicy a(export_fist_networks(*model, nullptr), pooled_demos(demos), o);
   a.reset(0, 7);
   a.reset(1, 7);
   const double obs[8] = {1, 0, 0, 0, 1, 0, 0, 0};
@@ -118,7 +119,7 @@ TEST(FistPolicy, SameSeedSameActionsAndReselectionInterval) {
   // With mean z the action does not depend on the seed.
   o.sample_z = false;
   o.max_batch = 1;
-  FistPolicy m(export_fist_networks(*model, nullptr), demos, split_episodes(demos), o);
+  FistPolicy m(export_fist_networks(*model, nullptr), pooled_demos(demos), o);
   double m1[2], m2[2];
   m.reset(1);
   m.act(obs, m1);
@@ -168,7 +169,7 @@ TEST(FistPolicy, ReachesTheGoalOfATinyMazeWithOracleTargets) {
   FistPolicyOptions o;
   o.distance = LookupDistance::Euclidean;
   o.sample_z = false;
-  FistPolicy policy(export_fist_networks(*model, nullptr), no_demos, {{0, 100}}, o);
+  FistPolicy policy(export_fist_networks(*model, nullptr), pooled_demos(no_demos, {{0, 100}}), o);
   OracleLookahead oracle(layout);
   PointMaze env(layout);
   const std::array<double, 2> goal{3.0, 1.0};
@@ -245,8 +246,8 @@ TEST(FistPolicy, InverseGoalDimsReadOnlyTheTargetsLeadingCoordinates) {
   FistPolicyOptions o;
   o.distance = LookupDistance::Euclidean;
   o.sample_z = false;
-  FistPolicy policy(nets, line_demos(), split_episodes(line_demos()), o);
-  FistPolicy other(nets, line_demos(), split_episodes(line_demos()), o);
+  FistPolicy policy(nets, pooled_demos(line_demos()), o);
+  FistPolicy other(nets, pooled_demos(line_demos()), o);
   const double obs[4] = {1, 0.5, -0.2, 0.3}, target[4] = {3, -1, 0, 0}, target_other[4] = {3, -1, 5, -5};
   double a[2], b[2];
   policy.act_batch_with_targets(1, obs, target, a);
@@ -294,7 +295,7 @@ TEST(FistPolicy, RelativeGoalsFeedTheTargetsOffsetFromTheState) {
   FistPolicyOptions o;
   o.distance = LookupDistance::Euclidean;
   o.sample_z = false;
-  FistPolicy policy(nets, line_demos(), split_episodes(line_demos()), o);
+  FistPolicy policy(nets, pooled_demos(line_demos()), o);
   const double obs[4] = {1, 0.5, -0.2, 0.3}, target[4] = {3, -1, 0, 0};
   double a[2];
   policy.act_batch_with_targets(1, obs, target, a);
@@ -335,8 +336,8 @@ TEST(FistPolicy, HiddenPositionMakesTheSkillsTheSameAnywhere) {
   FistPolicyOptions o;
   o.distance = LookupDistance::Euclidean;
   o.sample_z = false;
-  FistPolicy here(nets, line_demos(), split_episodes(line_demos()), o);
-  FistPolicy there(nets, line_demos(), split_episodes(line_demos()), o);
+  FistPolicy here(nets, pooled_demos(line_demos()), o);
+  FistPolicy there(nets, pooled_demos(line_demos()), o);
   const double obs[4] = {1, 0.5, -0.2, 0.3}, target[4] = {3, -1, 0, 0};
   const double obs_moved[4] = {4, -1.5, -0.2, 0.3}, target_moved[4] = {6, -3, 0, 0};
   double a[2], b[2];

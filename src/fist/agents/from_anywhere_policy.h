@@ -12,8 +12,8 @@
 #include <utility>
 #include <vector>
 
-#include "fist/agents/batch_policy.h"
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/batch_policy.h"
+#include "fist/runtime/fist_policy.h"
 #include "fist/agents/replay_graph.h"
 
 namespace fist {

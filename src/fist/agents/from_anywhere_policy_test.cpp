@@ -1,6 +1,7 @@
 // FIST from anywhere's choice of target: near the demos, the demo state within a skill that is
 // closest to its demo's end (two demos passing one place in opposite directions must not pull the
 // agent back); away from them, the plan's next state.
+#include "fist/agents/pooled_demos.h"
 #include "fist/agents/from_anywhere_policy.h"
 
 #include <gtest/gtest.h>
@@ -64,7 +65,7 @@ struct Scene {
     model->eval();
     FistPolicyOptions o;
     o.distance = LookupDistance::Euclidean;
-    auto fist = std::make_unique<FistPolicy>(export_fist_networks(*model, nullptr), demos, split_episodes(demos), o);
+    auto fist = std::make_unique<FistPolicy>(export_fist_networks(*model, nullptr), pooled_demos(demos), o);
     ReplayGraphOptions g;
     g.calibration_pairs = 256;
     auto graph = std::make_unique<ReplayGraph>(data, split_episodes(data), demos, split_episodes(demos),

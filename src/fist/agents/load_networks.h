@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/fist_policy.h"
 
 namespace fist {
 

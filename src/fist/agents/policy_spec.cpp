@@ -13,33 +13,6 @@ using Json = nlohmann::ordered_json;
 
 }  // namespace
 
-const char* lookup_distance_name(LookupDistance distance) {
-  return distance == LookupDistance::Learned ? "learned" : "euclidean";
-}
-
-LookupDistance lookup_distance_named(const std::string& name) {
-  if (name == "learned") return LookupDistance::Learned;
-  if (name == "euclidean") return LookupDistance::Euclidean;
-  throw Error("must be learned or euclidean, got '" + name + "'");
-}
-
-const char* skill_source_name(SkillSource source) {
-  switch (source) {
-    case SkillSource::InverseLookahead: return "inverse";
-    case SkillSource::StatePrior: return "prior";
-    case SkillSource::StatePriorClosest: return "prior-closest";
-    case SkillSource::StatePriorLookahead: return "prior-h-ahead";
-  }
-  return "?";
-}
-
-SkillSource skill_source_named(const std::string& name) {
-  for (const auto s : {SkillSource::InverseLookahead, SkillSource::StatePrior, SkillSource::StatePriorClosest,
-                       SkillSource::StatePriorLookahead})
-    if (name == skill_source_name(s)) return s;
-  throw Error("must be inverse, prior, prior-closest or prior-h-ahead, got '" + name + "'");
-}
-
 std::string to_json(const PolicySpec& s) {
   Json j;
   j["skills"] = s.skills;

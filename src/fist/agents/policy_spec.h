@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/fist_policy.h"
 
 namespace fist {
 
@@ -55,11 +55,5 @@ PolicySpec read_policy_spec(const std::string& path);
 // Throws fist::Error naming `source` and the key when settings contradict each other (a learned
 // look-up without a distance model, look-up dims with the learned distance, ...).
 void check_policy_spec(const PolicySpec& spec, const std::string& source);
-
-// "learned" / "euclidean"; "inverse" / "prior" / "prior-closest" / "prior-h-ahead".
-const char* lookup_distance_name(LookupDistance distance);
-LookupDistance lookup_distance_named(const std::string& name);  // throws fist::Error
-const char* skill_source_name(SkillSource source);
-SkillSource skill_source_named(const std::string& name);  // throws fist::Error
 
 }  // namespace fist

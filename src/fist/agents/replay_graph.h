@@ -9,8 +9,8 @@
 #include <memory>
 #include <vector>
 
-#include "fist/agents/demo_lookup.h"
-#include "fist/agents/nearest_states.h"
+#include "fist/runtime/demo_lookup.h"
+#include "fist/runtime/nearest_states.h"
 #include "fist/data/dataset.h"
 
 namespace fist {

@@ -6,8 +6,8 @@
 #include <memory>
 #include <vector>
 
-#include "fist/agents/batch_policy.h"
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/batch_policy.h"
+#include "fist/runtime/fist_policy.h"
 
 namespace fist {
 

@@ -43,6 +43,7 @@ int run_command(const Argv& args) {
       {"finetune", "fine-tune a pretrained skill model on demonstrations", finetune_command},
       {"evaluate", "evaluate a trained agent with the paper's protocol", evaluate_command},
       {"reproduce", "reproduce the paper's experiments end to end", reproduce_command},
+      {"export", "a trained policy as one file for the torch-free runtime (C++, Python)", export_command},
       {"report", "the results page of a reproduction (markdown and a bar chart)", report_command},
       {"version", "print the version", version_command},
   };

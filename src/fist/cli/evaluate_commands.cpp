@@ -14,6 +14,7 @@
 #include "fist/agents/build_policy.h"
 #include "fist/cli/args.h"
 #include "fist/cli/commands.h"
+#include "fist/cli/policy_flags.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
@@ -44,100 +45,6 @@ void write_graph_nodes(const ReplayGraph& graph, const std::string& path) {
   write_text_atomically(path, csv.str());
 }
 
-// The flag of a policy spec's key, for errors about a policy given by flags.
-std::string flag_of(const std::string& key) {
-  if (key == "skills") return "--skills";
-  if (key == "distance_model") return "--distance-model";
-  if (key == "plan.data") return "--plan-data";
-  if (key == "plan.skills") return "--plan-skills";
-  return key;
-}
-
-// `spec` with the policy flags applied: every one (a policy given by flags), or only those given
-// on the command line (overrides of a --policy file). Checks each value as it is read.
-PolicySpec with_policy_flags(PolicySpec spec, const Args& args, bool only_given) {
-  const auto use = [&](const char* flag) { return !only_given || args.given(flag); };
-  if (use("skills")) spec.skills = args.str("skills");
-  if (use("distance-model")) spec.distance_model = args.str("distance-model");
-  if (use("lookup")) {
-    const std::string lookup = args.str("lookup");
-    if (lookup != "learned" && lookup != "euclidean")
-      throw UsageError("--lookup must be learned or euclidean, got '" + lookup + "'");
-    spec.lookup = lookup_distance_named(lookup);
-  }
-  if (use("lookup-dims")) spec.lookup_dims = args.integer("lookup-dims");
-  if (use("z-from")) {
-    try {
-      spec.z_from = skill_source_named(args.str("z-from"));
-    } catch (const Error& e) {
-      throw UsageError(std::string("--z-from ") + e.what());
-    }
-  }
-  if (use("horizon")) {
-    spec.horizon = args.str("horizon").empty() ? 0 : args.integer("horizon");
-    if (args.given("horizon") && spec.horizon < 1)
-      throw UsageError("--horizon must be at least 1, got " + args.str("horizon"));
-  }
-  if (use("reselect")) spec.reselect_every = static_cast<int>(args.integer("reselect"));
-  if (args.is_set("mean-z")) spec.sample_z = false;
-  if (args.is_set("half-weights")) spec.half_weights = true;
-  if (!only_given) {
-    if (spec.lookup_dims != 0 && spec.lookup != LookupDistance::Euclidean)
-      throw UsageError("--lookup-dims needs --lookup euclidean (got --lookup " + args.str("lookup") + ")");
-    if (spec.lookup == LookupDistance::Learned && spec.z_from != SkillSource::StatePrior && spec.distance_model.empty())
-      throw UsageError("--lookup learned needs --distance-model MODEL");
-  }
-
-  // FIST from anywhere: a plan over --plan-data.
-  if (use("plan-data") && !args.str("plan-data").empty()) {
-    if (!spec.plan) spec.plan = PlanSpec{};
-    spec.plan->data = args.str("plan-data");
-  }
-  if (!spec.plan) return spec;
-  PlanSpec& p = *spec.plan;
-  if (use("plan-distance")) {
-    if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
-      throw UsageError("--plan-distance must be learned or euclidean, got '" + args.str("plan-distance") + "'");
-    p.distance = lookup_distance_named(args.str("plan-distance"));
-  }
-  if (use("plan-near")) {
-    p.near = args.number("plan-near");
-    if (!(p.near >= 0)) throw UsageError("--plan-near must be at least 0, got '" + args.str("plan-near") + "'");
-  }
-  if (use("plan-lookup")) {
-    const std::string plan_lookup = args.str("plan-lookup");
-    if (plan_lookup != "progress" && plan_lookup != "nearest")
-      throw UsageError("--plan-lookup must be progress or nearest, got '" + plan_lookup + "'");
-    p.progress_lookup = plan_lookup == "progress";
-  }
-  if (use("plan-nodes")) p.nodes = args.integer("plan-nodes");
-  if (use("plan-ahead")) p.ahead = args.number("plan-ahead");
-  if (use("plan-straightness")) p.straightness = args.number("plan-straightness");
-  if (use("plan-dims")) p.dims = args.integer("plan-dims");
-  if (use("plan-link-steps")) {
-    p.link_steps = args.integer("plan-link-steps");
-    if (p.link_steps < 1) throw UsageError("--plan-link-steps must be at least 1, got '" + args.str("plan-link-steps") + "'");
-  }
-  if (use("plan-skills")) p.skills = args.str("plan-skills");
-  if (use("plan-leave")) {
-    p.leave = args.str("plan-leave").empty() ? -1.0 : args.number("plan-leave");
-    if (p.leave >= 0 && !(p.leave >= p.near))
-      throw UsageError("--plan-leave must be at least --plan-near (" + args.str("plan-near") + "), got '" +
-                       args.str("plan-leave") + "'");
-  }
-  if (use("plan-lead")) p.lead = args.number("plan-lead");
-  if (use("plan-lead-max")) p.lead_max = args.number("plan-lead-max");
-  if (!only_given) {
-    if (p.dims != 0 && p.distance != LookupDistance::Euclidean)
-      throw UsageError("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
-    if (p.distance == LookupDistance::Learned && spec.distance_model.empty())
-      throw UsageError("--plan-distance learned needs --distance-model MODEL");
-    if (p.lead > 0 && p.distance != LookupDistance::Euclidean)
-      throw UsageError("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
-  }
-  return spec;
-}
-
 }  // namespace
 
 std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
@@ -150,15 +57,10 @@ std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
       .required("out", "output directory")
       .option("policy", "", "a policy spec (JSON: policy.json of fist reproduce's <method>/seed<k>/, or of an earlier "
               "fist evaluate); the policy flags given beside it override its settings", "FILE")
-      .option("skills", "", "fine-tuned skill model (model.pt from fist train skills / fist finetune)")
-      .option("distance-model", "", "distance model (model.pt from fist train distance); needed for --lookup learned")
-      .option("lookup", "learned", "learned (||h(s) - h(s')||^2) or euclidean")
-      .option("lookup-dims", "0", "with --lookup euclidean: over the first K coordinates only (e.g. 2: a maze's x, y); 0: all")
-      .option("z-from", "inverse", "where z comes from: inverse (FIST: q(z | s, the demo state H ahead)), prior "
-              "(SPiRL: p(z | s)), prior-closest (p(z | the nearest demo state)) or prior-h-ahead (p(z | the one H "
-              "after it))")
       .option(kind, task.variants().front(), "the " + kind + " whose scene the evaluation runs in");
   for (const auto& o : task.scene_options()) args.option(o.name, "", o.help);
+  add_policy_options(args);
+  add_plan_options(args);
   // A number of starts is drawn by the first protocol that draws them; the default is the task's
   // main protocol.
   const std::vector<EvaluationProtocol> all_protocols = task.protocols();
@@ -180,40 +82,11 @@ std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
       .option("max-steps", std::to_string(paper.max_steps), "episode cap")
       .option("env-threads", "", "threads that step the episodes' environments (default: the task's choice)")
       .option("seed", "0", "seed of the start states and of the policy's sampling")
-      .option("horizon", "", "look-ahead H along the demo (default: the H the skill model was trained on)", "N")
-      .option("reselect", "1", "env steps between skill re-selections (k)")
-      .option("plan-data", "",
-              "offline data (HDF5): FIST from anywhere, planning over it toward the demos where no demo state is "
-              "within a skill (beyond the paper)")
-      .option("plan-distance", "euclidean", "the plan graph's distance: euclidean or learned (with --plan-data)")
-      .option("plan-skills", "", "skill model that acts away from the demos (default: --skills; the "
-              "pretrained one knows all the data)")
-      .option("plan-nodes", "50000", "offline-data states the plan's graph keeps (with --plan-data)")
-      .option("plan-link-steps", "3", "with --plan-data: nodes closer than the median distance of data states this many "
-              "steps apart are linked")
-      .option("plan-dims", "0", "with --plan-distance euclidean: measure the plan graph's distance over the first K "
-              "coordinates only (2: a maze's x, y, a plan over places); 0: all")
-      .option("plan-ahead", "2", "skills along the plan its target lies where the path runs straight (with --plan-data)")
-      .option("plan-straightness", "0.8", "a path runs straight where its target is at least this fraction of the "
-              "path's length away; else the target is one skill along (with --plan-data)")
-      .option("plan-lead", "0", "with --plan-data and --plan-distance euclidean: aim at the point of the path this many "
-              "skills from the agent itself, a skill being the step from its nearest node to that node's target (0: the "
-              "node's own target, --plan-ahead)")
-      .option("plan-lead-max", "1.5", "with --plan-lead: look no further than this many skills of path (as the graph "
-              "costs them) from the nearest node")
-      .option("plan-near", "1", "with --plan-data: FIST's own look-up acts where the nearest demo state is within this many "
-              "skills (the median distance of data states H apart); 0 follows the plan everywhere it reaches")
-      .option("plan-leave", "", "with --plan-data: once near the demos, keep their target until the nearest demo state is "
-              "farther than this many skills (at least --plan-near; default: --plan-near)")
-      .option("plan-lookup", "progress", "with --plan-data, near the demos: progress (the demo state within a skill "
-              "closest to its demo's end) or nearest (FIST's own look-up)")
       .option("trajectories", "", "also write the episodes (observations and actions) to this HDF5 file in D4RL's layout")
       .option("plan-trace", "", "with --plan-data: write every step's choice (plan or demos, target, cost to the goal) to "
               "this CSV file")
       .option("plan-graph-csv", "", "with --plan-data: write the plan graph's nodes (first two coordinates, cost to the "
               "goal in skills, target's first two coordinates, demo or data) to this CSV file")
-      .flag("mean-z", "use the inverse model's mean instead of sampling z")
-      .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)")
       .flag("oracle", "evaluate the task's reference policy instead of a FIST agent")
       .flag("quiet", "no progress line");
   if (!args.parse(argv)) return std::nullopt;

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "fist/agents/batch_policy.h"
+#include "fist/runtime/batch_policy.h"
 #include "fist/agents/policy_spec.h"
 #include "fist/data/dataset.h"
 #include "fist/training/training_config.h"

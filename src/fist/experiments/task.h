@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "fist/agents/batch_policy.h"
+#include "fist/runtime/batch_policy.h"
 #include "fist/data/dataset.h"
 #include "fist/evaluation/episode_scorer.h"
 #include "fist/evaluation/metric.h"

@@ -8,8 +8,10 @@
 #include <cmath>
 #include <memory>
 
+#include "fist/agents/pooled_demos.h"
 #include "fist/agents/load_networks.h"
 #include "fist/common/error.h"
+#include "fist/runtime/policy_bundle.h"
 #include "fist/python/bindings.h"
 
 namespace fist::python {
@@ -48,7 +50,14 @@ class PythonPolicy {
       throw Error(demos_name + " hold observations of " + std::to_string(demo_data.observation_dim()) +
                   " values, the skill model " + skills_path + " reads " + std::to_string(networks.state_dim) +
                   " (demos of another task?)");
-    policy_ = std::make_unique<FistPolicy>(std::move(networks), demo_data, split_episodes(demo_data), o);
+    policy_ = std::make_unique<FistPolicy>(std::move(networks), pooled_demos(demo_data), o);
+  }
+
+  // A policy bundle (fist export policy), read by the torch-free runtime's loader.
+  PythonPolicy(const std::string& bundle, int64_t max_batch) {
+    if (max_batch < 1) throw py::value_error("max_batch: expected at least 1, got " + std::to_string(max_batch));
+    py::gil_scoped_release release;
+    policy_ = load_bundle_policy(bundle, max_batch);
   }
 
   void reset(uint64_t seed, int64_t slot) {
@@ -138,6 +147,14 @@ void bind_policy(py::module_& m) {
            py::arg("skills"), py::arg("demos"), py::arg("distance_model") = py::none(), py::arg("lookup") = "learned",
            py::arg("lookup_dims") = 0, py::arg("horizon") = py::none(), py::arg("reselect") = 1, py::arg("mean_z") = false,
            py::arg("half_weights") = false, py::arg("max_batch") = 1)
+      .def_static(
+          "load",
+          [](const py::object& path, int64_t max_batch) {
+            return std::make_unique<PythonPolicy>(path_text(path), max_batch);
+          },
+          py::arg("path"), py::arg("max_batch") = 1,
+          "The policy of a policy bundle (`fist export policy ... --out policy.safetensors`): the same\n"
+          "networks, demo states and settings the C++ runtime (fist::load_policy) runs, giving the same actions.")
       .def("reset", &PythonPolicy::reset, py::arg("seed") = 0, py::arg("slot") = 0,
            "Starts a new episode in `slot`: z is re-selected at the next step and its sampling reseeded.")
       .def("act", &PythonPolicy::act, py::arg("observation"), py::arg("out") = py::none(),

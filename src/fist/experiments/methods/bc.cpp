@@ -1,6 +1,7 @@
 // The atomic-action baselines: BC+FT (paper section 4.1) and Goal-BC (appendix, the ablation of the
 // inverse skill model), each pretrained on the offline data and fine-tuned on the demos with the
 // skill model's budgets (pretraining steps at batch 1024; 50 epochs over the demos at batch 128).
+#include "fist/agents/pooled_demos.h"
 #include "fist/agents/action_agent.h"
 #include "fist/agents/export_networks.h"
 #include "fist/experiments/methods/methods.h"
@@ -51,7 +52,7 @@ Method action_method(std::string name, std::string description, bool goal_condit
             std::unique_ptr<DemoLookup> lookup;
             if (goal_conditioned) {
               auto distance = load_distance_model(c.finetuned_distance().model_path);
-              lookup = std::make_unique<DemoLookup>(c.demos(), split_episodes(c.demos()), pre.horizon,
+              lookup = std::make_unique<DemoLookup>(pooled_demos(c.demos()), pre.horizon,
                                                     LookupDistance::Learned, export_distance_encoder(*distance),
                                                     max_batch);
             }

@@ -1,5 +1,6 @@
 // FIST and its ablations (paper Table 4; section 4.3; appendix C).
 #include "fist/agents/load_networks.h"
+#include "fist/agents/pooled_demos.h"
 #include "fist/experiments/methods/methods.h"
 #include "fist/experiments/task.h"
 #include "fist/training/distance_trainer.h"
@@ -9,8 +10,7 @@ namespace fist {
 
 std::unique_ptr<FistPolicy> make_skill_policy(const std::string& skills_path, const std::string& distance_path,
                                               const Dataset& demos, FistPolicyOptions options) {
-  return std::make_unique<FistPolicy>(load_fist_networks(skills_path, distance_path), demos, split_episodes(demos),
-                                      options);
+  return std::make_unique<FistPolicy>(load_fist_networks(skills_path, distance_path), pooled_demos(demos), options);
 }
 
 namespace {

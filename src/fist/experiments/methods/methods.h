@@ -3,7 +3,7 @@
 #include <memory>
 #include <string>
 
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/fist_policy.h"
 #include "fist/experiments/method.h"
 
 namespace fist {

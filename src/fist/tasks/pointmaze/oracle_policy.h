@@ -4,7 +4,7 @@
 #include <array>
 #include <vector>
 
-#include "fist/agents/batch_policy.h"
+#include "fist/runtime/batch_policy.h"
 #include "fist/tasks/pointmaze/waypoint_controller.h"
 
 namespace fist {

@@ -1,4 +1,4 @@
-#include "fist/agents/dense_network.h"
+#include "fist/runtime/dense_network.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "fist/agents/nearest_states.h"
+#include "fist/runtime/nearest_states.h"
 
 #include <algorithm>
 #include <cstring>

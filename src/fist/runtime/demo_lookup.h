@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "fist/agents/dense_network.h"
-#include "fist/agents/nearest_states.h"
-#include "fist/data/dataset.h"
+#include "fist/runtime/dense_network.h"
+#include "fist/runtime/nearest_states.h"
+#include "fist/runtime/demo_states.h"
 
 namespace fist {
 
@@ -16,8 +16,8 @@ class DemoLookup {
  public:
   // `encoder` is h(s) (needed for Learned; ignored for Euclidean). Up to `max_batch` queries at once.
   // `euclidean_dims`: the Euclidean distance over the first that many coordinates (0: all).
-  DemoLookup(const Dataset& demos, const std::vector<Episode>& demo_episodes, int64_t horizon,
-             LookupDistance distance, DenseNetwork encoder, int64_t max_batch, int64_t euclidean_dims = 0);
+  DemoLookup(const DemoStates& demos, int64_t horizon, LookupDistance distance, DenseNetwork encoder,
+             int64_t max_batch, int64_t euclidean_dims = 0);
 
   int64_t state_dim() const { return pool_.state_dim(); }
   int64_t horizon() const { return horizon_; }
@@ -40,8 +40,6 @@ class DemoLookup {
   void embed(int64_t n, const float* states, float* out) { pool_.embed(n, states, out); }
 
  private:
-  static std::vector<float> pooled_states(const Dataset& demos, const std::vector<Episode>& demo_episodes);
-
   int64_t horizon_;
   std::vector<int64_t> lookahead_, steps_to_end_;  // [P]
   NearestStates pool_;

@@ -12,13 +12,14 @@
 // (one slot each), with the networks batched across them.
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
-#include "fist/agents/batch_policy.h"
-#include "fist/agents/demo_lookup.h"
-#include "fist/agents/dense_network.h"
+#include "fist/runtime/batch_policy.h"
+#include "fist/runtime/demo_lookup.h"
+#include "fist/runtime/dense_network.h"
 #include "fist/common/rng.h"
-#include "fist/data/dataset.h"
+#include "fist/runtime/demo_states.h"
 
 namespace fist {
 
@@ -57,12 +58,17 @@ struct FistPolicyOptions {
   bool half_precision_weights = false;    // store the networks' weights as IEEE halves (dense_network.h)
 };
 
+// "learned" / "euclidean"; "inverse" / "prior" / "prior-closest" / "prior-h-ahead".
+const char* lookup_distance_name(LookupDistance distance);
+LookupDistance lookup_distance_named(const std::string& name);  // throws fist::Error
+const char* skill_source_name(SkillSource source);
+SkillSource skill_source_named(const std::string& name);  // throws fist::Error
+
 class FistPolicy final : public BatchPolicy {
  public:
-  // `demos` holds the demonstrations, `demo_episodes` their row ranges; every demo state is pooled
-  // (not needed, and may be empty, for SkillSource::StatePrior).
-  FistPolicy(FistNetworks networks, const Dataset& demos, const std::vector<Episode>& demo_episodes,
-             const FistPolicyOptions& options);
+  // `demos`: every demo state pooled (agents/pooled_demos.h makes them from a dataset); not needed,
+  // and may be empty, for SkillSource::StatePrior.
+  FistPolicy(FistNetworks networks, const DemoStates& demos, const FistPolicyOptions& options);
 
   // Starts a new episode in `slot`: re-selects z at the next step, reseeds z sampling.
   void reset(int64_t slot, uint64_t seed) override;

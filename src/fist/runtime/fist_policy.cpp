@@ -1,4 +1,4 @@
-#include "fist/agents/fist_policy.h"
+#include "fist/runtime/fist_policy.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,35 @@
 
 namespace fist {
 
-FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::vector<Episode>& demo_episodes,
-                       const FistPolicyOptions& options)
+const char* lookup_distance_name(LookupDistance distance) {
+  return distance == LookupDistance::Learned ? "learned" : "euclidean";
+}
+
+LookupDistance lookup_distance_named(const std::string& name) {
+  if (name == "learned") return LookupDistance::Learned;
+  if (name == "euclidean") return LookupDistance::Euclidean;
+  throw Error("must be learned or euclidean, got '" + name + "'");
+}
+
+const char* skill_source_name(SkillSource source) {
+  switch (source) {
+    case SkillSource::InverseLookahead: return "inverse";
+    case SkillSource::StatePrior: return "prior";
+    case SkillSource::StatePriorClosest: return "prior-closest";
+    case SkillSource::StatePriorLookahead: return "prior-h-ahead";
+  }
+  return "?";
+}
+
+SkillSource skill_source_named(const std::string& name) {
+  for (const auto s : {SkillSource::InverseLookahead, SkillSource::StatePrior, SkillSource::StatePriorClosest,
+                       SkillSource::StatePriorLookahead})
+    if (name == skill_source_name(s)) return s;
+  throw Error("must be inverse, prior, prior-closest or prior-h-ahead, got '" + name + "'");
+}
+
+
+FistPolicy::FistPolicy(FistNetworks networks, const DemoStates& demos, const FistPolicyOptions& options)
     : nets_(std::move(networks)), options_(options), state_dim_(nets_.state_dim), action_dim_(nets_.action_dim),
       latent_dim_(nets_.latent_dim), goal_dim_(nets_.goal_dim > 0 ? nets_.goal_dim : nets_.state_dim) {
   if (options_.reselect_every < 1) throw Error("FIST policy: re-selection interval must be at least 1 step");
@@ -38,10 +65,10 @@ FistPolicy::FistPolicy(FistNetworks networks, const Dataset& demos, const std::v
       skill_net.input_dim() != skill_inputs || skill_net.output_dim() != 2 * latent_dim_)
     throw Error("FIST policy: decoder / skill network shapes do not match the state, action and latent sizes");
   if (options_.source != SkillSource::StatePrior) {
-    if (demos.observation_dim() != state_dim_)
-      throw Error("FIST policy: the demos have " + std::to_string(demos.observation_dim()) +
+    if (demos.state_dim != state_dim_)
+      throw Error("FIST policy: the demos have " + std::to_string(demos.state_dim) +
                   "-dimensional observations but the networks expect " + std::to_string(state_dim_));
-    lookup_ = std::make_unique<DemoLookup>(demos, demo_episodes, options_.horizon, options_.distance,
+    lookup_ = std::make_unique<DemoLookup>(demos, options_.horizon, options_.distance,
                                            options_.distance == LookupDistance::Learned ? nets_.distance_encoder
                                                                                         : DenseNetwork{},
                                            options_.max_batch, options_.lookup_dims);

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "fist/agents/dense_network.h"
+#include "fist/runtime/dense_network.h"
 
 namespace fist {
 
