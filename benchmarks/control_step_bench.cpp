@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "benchmarks.h"
+#include "fist/agents/pooled_demos.h"
 #include "fist/agents/export_networks.h"
 #include "fist/cli/args.h"
 #include "fist/common/atomic_file.h"
@@ -37,7 +38,7 @@ int control_step_benchmark(const cli::Argv& argv) {
   const int64_t batch = args.integer("batch");
   o.max_batch = batch;
   o.half_precision_weights = args.is_set("half");
-  FistPolicy policy(export_fist_networks(*model, distance.get()), demos, split_episodes(demos), o);
+  FistPolicy policy(export_fist_networks(*model, distance.get()), pooled_demos(demos), o);
 
   using clock = std::chrono::steady_clock;
   const int64_t steps = args.integer("steps");
