@@ -24,6 +24,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 find_package(nlohmann_json 3 REQUIRED)
+include(GNUInstallDirs)
 
 # One static library per layer, lowest first; each links only the layers below it, and
 # cmake/check_layers.cmake fails the build when a file includes a header from a layer above its own.
@@ -108,7 +109,8 @@ function(fist_layer layer)
   list(FILTER sources EXCLUDE REGEX "src/fist/cli/main\\.cpp$")
   if(sources)
     add_library(fist_${layer} STATIC ${sources})
-    target_include_directories(fist_${layer} PUBLIC src)
+    target_include_directories(fist_${layer} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/src>
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     # -Wno-psabi: the AVX kernels pass 32-byte vectors between inline helpers; no ABI boundary is crossed.
     target_compile_options(fist_${layer} PRIVATE -Wall -Wextra -Wno-psabi)
     target_link_libraries(fist_${layer} PUBLIC ${L_DEPS})
@@ -119,12 +121,14 @@ function(fist_layer layer)
     fist_torch_pch(fist_${layer})
   else()
     add_library(fist_${layer} INTERFACE)
-    target_include_directories(fist_${layer} INTERFACE src)
+    target_include_directories(fist_${layer} INTERFACE $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/src>
+                                                       $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(fist_${layer} INTERFACE ${L_DEPS})
   endif()
 endfunction()
 
-fist_layer(common DEPS nlohmann_json::nlohmann_json)
+# The JSON parser is header-only: built against here, never a link dependency of what is installed.
+fist_layer(common DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 # The source's version, regenerated at every build (a commit changes it without reconfiguring).
 set(FIST_SOURCE_VERSION_FILE ${CMAKE_BINARY_DIR}/generated/source_version.cpp)
 add_custom_target(fist_source_version
@@ -203,8 +207,49 @@ if(FIST_BUILD_PYTHON)
     # `fist reproduce --jobs`, seeds in worker processes.
     add_test(NAME reproduce_jobs
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/experiments)
+    # Installed into a temporary prefix and built against as an outside project would (the examples).
+    add_test(NAME install_and_examples COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check-install.sh ${CMAKE_BINARY_DIR})
+    set_tests_properties(install_and_examples PROPERTIES TIMEOUT 600 COST 900)
     # COST: the longest tests start first, so that they do not finish a parallel run alone.
     set_tests_properties(python_module training_processes reproduce_jobs PROPERTIES TIMEOUT 600 COST 1000
       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;FIST_EXECUTABLE=$<TARGET_FILE:fist>;FIST_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
   endif()
+endif()
+
+# Installation (docs/cpp.md): the executable, the layers' static libraries and public headers, the
+# Python module, and a CMake package. find_package(fist) gives fist::runtime (the torch-free policy
+# runtime: fist/runtime.h) and fist::fist (the whole library, for training from C++);
+# find_package(fist COMPONENTS runtime) asks for the runtime alone, and so needs no libtorch,
+# MuJoCo or HDF5 on the machine that builds against it.
+include(CMakePackageConfigHelpers)
+add_library(fist_library INTERFACE)
+target_link_libraries(fist_library INTERFACE fist_cli $<INSTALL_INTERFACE:nlohmann_json::nlohmann_json>)
+set_target_properties(fist_library PROPERTIES EXPORT_NAME fist)
+set(FIST_FULL_LAYERS data envs models training agents evaluation experiments tasks cli)
+foreach(layer common runtime ${FIST_FULL_LAYERS})
+  set_target_properties(fist_${layer} PROPERTIES EXPORT_NAME ${layer})
+endforeach()
+list(TRANSFORM FIST_FULL_LAYERS PREPEND fist_ OUTPUT_VARIABLE FIST_FULL_TARGETS)
+install(TARGETS fist RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS fist_common fist_runtime EXPORT fistRuntimeTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS ${FIST_FULL_TARGETS} fist_library EXPORT fistTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+set(FIST_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/fist)
+install(EXPORT fistRuntimeTargets NAMESPACE fist:: DESTINATION ${FIST_CMAKE_DIR})
+install(EXPORT fistTargets NAMESPACE fist:: DESTINATION ${FIST_CMAKE_DIR})
+install(DIRECTORY src/fist DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        FILES_MATCHING PATTERN "*.h" PATTERN "*test_support.h" EXCLUDE PATTERN "python" EXCLUDE)
+install(FILES include/fist/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fist)
+configure_package_config_file(cmake/fistConfig.cmake.in ${CMAKE_BINARY_DIR}/fistConfig.cmake
+                              INSTALL_DESTINATION ${FIST_CMAKE_DIR})
+# 0.x: a new minor release may change the API.
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/fistConfigVersion.cmake VERSION ${PROJECT_VERSION}
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/fistConfig.cmake ${CMAKE_BINARY_DIR}/fistConfigVersion.cmake
+        DESTINATION ${FIST_CMAKE_DIR})
+if(FIST_BUILD_PYTHON)
+  # Where Debian's python3 looks under /usr/local (and /usr); under another prefix, add this folder
+  # to PYTHONPATH.
+  set(FIST_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
+      CACHE STRING "where the Python module is installed, relative to the prefix")
+  install(TARGETS fist_python LIBRARY DESTINATION ${FIST_PYTHON_INSTALL_DIR})
 endif()

@@ -11,5 +11,6 @@ int train_benchmark(const cli::Argv& argv);
 int kitchen_step_benchmark(const cli::Argv& argv);
 int kitchen_expert_benchmark(const cli::Argv& argv);
 int antmaze_step_benchmark(const cli::Argv& argv);
+int policy_bundle_benchmark(const cli::Argv& argv);
 
 }  // namespace fist::bench

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
       {"train", "Skill-model training windows per second (PointMaze / Kitchen shapes)", fist::bench::train_benchmark},
       {"kitchen-step", "Kitchen environment steps per second beside the bare mj_step rate", fist::bench::kitchen_step_benchmark},
       {"kitchen-expert", "the Kitchen expert's share of the data generator's time", fist::bench::kitchen_expert_benchmark},
+      {"policy-bundle", "a trained policy from its model files and from its bundle: load, size, step latency", fist::bench::policy_bundle_benchmark},
       {"antmaze-step", "AntMaze physics steps/s (maze and one-cell maze) and the data generator's rows/s", fist::bench::antmaze_step_benchmark},
   };
   try {

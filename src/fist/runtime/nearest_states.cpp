@@ -1,6 +1,7 @@
 #include "fist/runtime/nearest_states.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -28,6 +29,56 @@ void block_scores(const float* q, const float* e, const float* norms, int64_t di
     }
   }
   std::memcpy(scores, acc, sizeof(float) * kBlock);
+}
+
+typedef int32_t Vec8i __attribute__((vector_size(32)));
+
+// The first pooled index with the smallest score over `blocks` blocks, and that score: the scores
+// of block_scores, computed the same way (so the same values), with the running minimum and the
+// block it came from kept per lane in registers instead of a pass over every score.
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+int64_t argmin_scores(const float* q, const float* e, const float* norms, int64_t blocks, int64_t dims,
+                      float* best_score) {
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  Vec8 best[8];
+  Vec8i best_block[8];
+  for (int j = 0; j < 8; ++j) {
+    best[j] = Vec8{} + inf;
+    best_block[j] = Vec8i{};
+  }
+  for (int64_t b = 0; b < blocks; ++b, norms += kBlock) {
+    Vec8 acc[8];
+    for (int j = 0; j < 8; ++j) std::memcpy(&acc[j], norms + 8 * j, sizeof(Vec8));
+    for (int64_t k = 0; k < dims; ++k, e += kBlock) {
+      const Vec8 qk = Vec8{} + (-2.f * q[k]);
+      for (int j = 0; j < 8; ++j) {
+        Vec8 v;
+        std::memcpy(&v, e + 8 * j, sizeof v);
+        acc[j] += qk * v;
+      }
+    }
+    const Vec8i block = Vec8i{} + static_cast<int32_t>(b);
+    for (int j = 0; j < 8; ++j) {
+      const Vec8i better = acc[j] < best[j];  // strict: a lane keeps the first block of its minimum
+      best[j] = better ? acc[j] : best[j];
+      best_block[j] = better ? block : best_block[j];
+    }
+  }
+  // The smallest over the 64 lanes, the lowest pooled index among equal ones: what a scan in
+  // index order with a strict comparison finds.
+  float value = inf;
+  int64_t index = 0;
+  for (int j = 0; j < 8; ++j)
+    for (int l = 0; l < 8; ++l) {
+      const float v = best[j][l];
+      const int64_t i = static_cast<int64_t>(best_block[j][l]) * kBlock + 8 * j + l;
+      if (v < value || (v == value && v != inf && i < index)) {
+        value = v;
+        index = i;
+      }
+    }
+  *best_score = value;
+  return index;
 }
 
 float squared_norm(const float* v, int64_t n) {
@@ -96,6 +147,14 @@ void NearestStates::embed(int64_t n, const float* states, float* out) {
 }
 
 int64_t NearestStates::nearest_embedded(const float* query, float* squared) const {
+  float best = 0;
+  const int64_t blocks = (size_ + kBlock - 1) / kBlock;
+  const int64_t best_index = argmin_scores(query, blocks_.data(), norms_.data(), blocks, embed_dim_, &best);
+  if (squared) *squared = std::max(0.f, best + squared_norm(query, embed_dim_));
+  return best_index;
+}
+
+int64_t NearestStates::nearest_embedded_by_full_scan(const float* query, float* squared) const {
   float best = std::numeric_limits<float>::infinity();
   int64_t best_index = 0;
   float scores[kBlock];

@@ -37,8 +37,11 @@ class NearestStates {
   // Indices of the pooled states nearest to `n` states [n, S] (n <= max_batch); with `squared`, their
   // squared distances too.
   void nearest(int64_t n, const float* states, int64_t* indices, float* squared = nullptr);
-  // The same for look-up vectors already embedded.
+  // The same for look-up vectors already embedded: the first pooled state among equal distances.
   int64_t nearest_embedded(const float* query, float* squared = nullptr) const;
+  // The same by the plain scan (every score written out, then compared in index order): the
+  // reference nearest_embedded's register-held minimum is tested and benchmarked against.
+  int64_t nearest_embedded_by_full_scan(const float* query, float* squared = nullptr) const;
   // Pooled states within squared distance `radius_squared` of look-up vector `query`, as
   // (squared distance, index), nearest first, at most `max_count` of them (appended to `out`).
   void within_embedded(const float* query, float radius_squared, size_t max_count,

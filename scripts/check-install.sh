@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs a built fist into a temporary prefix and uses it as an outside project would: builds the
+# two stand-alone examples (examples/cpp/) against the prefix with find_package(fist), trains and
+# exports a tiny policy with train_and_export (fist::fist), replays its episodes through the
+# bundle with control_loop (fist::runtime), and checks that control_loop links no libtorch, c10,
+# MuJoCo or HDF5, and that the installed Python module and executable run.
+# Usage: scripts/check-install.sh [BUILD_DIR]   (ctest runs it as the test install_and_examples)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build_dir=${1:-$root/build}
+work=$(mktemp -d "${TMPDIR:-/tmp}/fist-install-XXXXXX")
+trap 'rm -rf "$work"' EXIT
+prefix=$work/prefix
+cmake --install "$build_dir" --prefix "$prefix" >/dev/null
+for example in control_loop train_and_export; do
+  cmake -S "$root/examples/cpp/$example" -B "$work/$example" -DCMAKE_PREFIX_PATH="$prefix" >"$work/$example.log" 2>&1 ||
+    { cat "$work/$example.log"; exit 1; }
+  cmake --build "$work/$example" -j "${FIST_JOBS:-$(nproc)}" >>"$work/$example.log" 2>&1 || { cat "$work/$example.log"; exit 1; }
+done
+"$work/train_and_export/train_and_export" "$work/out" 200
+"$work/control_loop/control_loop" "$work/out/policy.safetensors" "$work/out/episodes.csv"
+if ldd "$work/control_loop/control_loop" | grep -Ei 'torch|c10|mujoco|hdf5'; then
+  echo "check-install: control_loop links the libraries above; fist::runtime must not" >&2
+  exit 1
+fi
+"$prefix/bin/fist" --version | head -1
+python=${PYTHON:-/usr/bin/python3}
+site=$("$python" -c 'import sys; print(f"lib/python{sys.version_info[0]}.{sys.version_info[1]}/dist-packages")')
+PYTHONPATH="$prefix/$site" "$python" -c "
+import fist, sys
+p = fist.Policy.load(sys.argv[1])
+print('installed Python module', fist.__version__, 'runs the bundle:', p.act([1.0, 1.0, 0.0, 0.0]))
+" "$work/out/policy.safetensors"
+echo "check-install: the installed fist builds and runs both examples"
