@@ -239,6 +239,7 @@ install(EXPORT fistTargets NAMESPACE fist:: DESTINATION ${FIST_CMAKE_DIR})
 install(DIRECTORY src/fist DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.h" PATTERN "*test_support.h" EXCLUDE PATTERN "python" EXCLUDE)
 install(FILES include/fist/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fist)
+install(FILES LICENSE CHANGELOG.md README.md docs/cpp.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 configure_package_config_file(cmake/fistConfig.cmake.in ${CMAKE_BINARY_DIR}/fistConfig.cmake
                               INSTALL_DESTINATION ${FIST_CMAKE_DIR})
 # 0.x: a new minor release may change the API.

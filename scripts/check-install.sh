@@ -2,8 +2,9 @@
 # Installs a built fist into a temporary prefix and uses it as an outside project would: builds the
 # two stand-alone examples (examples/cpp/) against the prefix with find_package(fist), trains and
 # exports a tiny policy with train_and_export (fist::fist), replays its episodes through the
-# bundle with control_loop (fist::runtime), and checks that control_loop links no libtorch, c10,
-# MuJoCo or HDF5, and that the installed Python module and executable run.
+# bundle with control_loop (fist::runtime), replays `fist evaluate`'s recorded episodes through the
+# bundle the same way (every action equal to the bit, sampled z and mean z), and checks that
+# control_loop links no libtorch, c10, MuJoCo or HDF5, and that the installed Python module runs.
 # Usage: scripts/check-install.sh [BUILD_DIR]   (ctest runs it as the test install_and_examples)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,6 +27,28 @@ fi
 "$prefix/bin/fist" --version | head -1
 python=${PYTHON:-/usr/bin/python3}
 site=$("$python" -c 'import sys; print(f"lib/python{sys.version_info[0]}.{sys.version_info[1]}/dist-packages")')
+# The runtime against `fist evaluate`: the installed executable evaluates the policy and records its
+# episodes (HDF5); the installed Python module writes them as control_loop's CSV, each episode with
+# the seed the evaluation gave it; control_loop replays them through the bundle (sampled z, then the mean).
+for z in sampled mean; do
+  flags=(); [ "$z" = mean ] && flags=(--mean-z)
+  "$prefix/bin/fist" export policy --policy "$work/out/policy.json" "${flags[@]}" --out "$work/out/$z.safetensors" >/dev/null
+  "$prefix/bin/fist" evaluate pointmaze --policy "$work/out/policy.json" "${flags[@]}" --starts 2 --runs 2 --seed 3 \
+    --max-steps 60 --quiet --out "$work/eval-$z" --trajectories "$work/eval-$z/episodes.h5" >/dev/null
+  PYTHONPATH="$prefix/$site" "$python" - "$work/eval-$z/episodes.h5" "$work/eval-$z/episodes.csv" <<'PY'
+import sys
+import fist
+d = fist.read_dataset(sys.argv[1])
+runs = 2
+with open(sys.argv[2], "w") as f:
+    f.write("episode,seed,obs_0,obs_1,obs_2,obs_3,action_0,action_1\n")
+    for obs, action, start, run in zip(d["observations"], d["actions"], d["infos/start"][:, 0], d["infos/run"][:, 0]):
+        e = int(start) * runs + int(run)
+        f.write(",".join([str(e), str(fist.derive_seed(3, e))] + [repr(float(v)) for v in (*obs, *action)]) + "\n")
+PY
+  echo "$z z: fist evaluate's episodes through the bundle:"
+  "$work/control_loop/control_loop" "$work/out/$z.safetensors" "$work/eval-$z/episodes.csv"
+done
 PYTHONPATH="$prefix/$site" "$python" -c "
 import fist, sys
 p = fist.Policy.load(sys.argv[1])

@@ -1,7 +1,8 @@
 // FIST end to end from C++ with fist::fist, at a tiny budget (seconds): PointMaze offline data and
 // three demos of the Left task, the skill model pretrained on the data and fine-tuned on the demos,
 // the contrastive distance, then the policy as one bundle (policy.safetensors) and two episodes of
-// it in PointMaze recorded as episodes.csv, for the control_loop example to replay.
+// it in PointMaze recorded as episodes.csv, for the control_loop example to replay (and the spec as
+// policy.json, which `fist evaluate pointmaze --policy` and `fist export policy --policy` read).
 //
 //   train_and_export OUT_DIR [STEPS]
 #include <cstdio>
@@ -63,6 +64,7 @@ int main(int argc, char** argv) {
     fist::PolicyInputs inputs;
     inputs.demos = &demos;
     fist::write_policy_bundle(out + "/policy.safetensors", fist::policy_bundle(spec, inputs));
+    fist::write_text_atomically(out + "/policy.json", fist::to_json(spec));  // for fist evaluate --policy
 
     // Two episodes in PointMaze with the policy built from the model files (libtorch), recorded.
     fist::BuiltPolicy built = fist::build_policy(spec, inputs);
