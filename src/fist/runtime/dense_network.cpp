@@ -33,6 +33,20 @@ inline void keep_rounded(T& v) {
   asm("" : "+x"(v));
 }
 
+// 8 x J outputs of one row: the bias, then fused multiply-adds in input order.
+template <int J>
+__attribute__((target("avx2,fma"))) inline void fma_tile(const float* xr, int64_t in, int64_t out, const float* w,
+                                                         const float* b, Activation act, float slope, float* yr) {
+  __m256 a[J];
+  for (int j = 0; j < J; ++j) a[j] = _mm256_loadu_ps(b + 8 * j);
+  for (int64_t i = 0; i < in; ++i, w += out) {
+    const __m256 xi = _mm256_set1_ps(xr[i]);
+    for (int j = 0; j < J; ++j) a[j] = _mm256_fmadd_ps(xi, _mm256_loadu_ps(w + 8 * j), a[j]);
+  }
+  for (int j = 0; j < J; ++j) _mm256_storeu_ps(yr + 8 * j, a[j]);
+  for (int j = 0; j < 8 * J; ++j) yr[j] = activate(yr[j], act, slope);
+}
+
 __attribute__((target("avx2,fma")))
 void dense_rows_fma(const float* x, int64_t rows, int64_t in, int64_t out, const float* wt, const float* b,
                     Activation act, float slope, float* y, int64_t first) {
@@ -41,29 +55,9 @@ void dense_rows_fma(const float* x, int64_t rows, int64_t in, int64_t out, const
     const float* xr = x + r * in;
     float* yr = y + r * out;
     int64_t o0 = first;
-    // 64 outputs at a time: eight independent accumulators hide the FMA latency.
-    for (; o0 + 64 <= out; o0 += 64) {
-      __m256 a[8];
-      for (int j = 0; j < 8; ++j) a[j] = _mm256_loadu_ps(b + o0 + 8 * j);
-      const float* w = wt + o0;
-      for (int64_t i = 0; i < in; ++i, w += out) {
-        const __m256 xi = _mm256_set1_ps(xr[i]);
-        for (int j = 0; j < 8; ++j) a[j] = _mm256_fmadd_ps(xi, _mm256_loadu_ps(w + 8 * j), a[j]);
-      }
-      for (int j = 0; j < 8; ++j) _mm256_storeu_ps(yr + o0 + 8 * j, a[j]);
-      for (int64_t j = o0; j < o0 + 64; ++j) yr[j] = activate(yr[j], act, slope);
-    }
-    for (; o0 + 32 <= out; o0 += 32) {
-      __m256 a[4];
-      for (int j = 0; j < 4; ++j) a[j] = _mm256_loadu_ps(b + o0 + 8 * j);
-      const float* w = wt + o0;
-      for (int64_t i = 0; i < in; ++i, w += out) {
-        const __m256 xi = _mm256_set1_ps(xr[i]);
-        for (int j = 0; j < 4; ++j) a[j] = _mm256_fmadd_ps(xi, _mm256_loadu_ps(w + 8 * j), a[j]);
-      }
-      for (int j = 0; j < 4; ++j) _mm256_storeu_ps(yr + o0 + 8 * j, a[j]);
-      for (int64_t j = o0; j < o0 + 32; ++j) yr[j] = activate(yr[j], act, slope);
-    }
+    // 64 outputs at a time (eight independent accumulators hide the FMA latency), then 32.
+    for (; o0 + 64 <= out; o0 += 64) fma_tile<8>(xr, in, out, wt + o0, b + o0, act, slope, yr + o0);
+    for (; o0 + 32 <= out; o0 += 32) fma_tile<4>(xr, in, out, wt + o0, b + o0, act, slope, yr + o0);
     if (o0 == out) continue;
     // The remainder (a Gaussian head, an action): up to three groups of eight and up to seven
     // single outputs, their chains run side by side so that their latencies overlap.

@@ -14,11 +14,11 @@ constexpr int64_t kBlock = 64;  // pooled states scored together, their scores h
 typedef float Vec8 __attribute__((vector_size(32)));
 
 // Scores s_p = ||e_p||^2 - 2 q . e_p (= ||q - e_p||^2 - ||q||^2, so the same order) of one block
-// of 64 pooled states ([E][64], block-major). The 64 scores stay in eight vector registers while
-// the E dimensions stream past. Compiled for AVX2+FMA and for the baseline, picked at run time.
-__attribute__((target_clones("arch=x86-64-v3", "default")))
-void block_scores(const float* q, const float* e, const float* norms, int64_t dims, float* scores) {
-  Vec8 acc[8];
+// of 64 pooled states ([E][64], block-major) into `acc`: the 64 scores stay in eight vector
+// registers while the E dimensions stream past. Inlined into the callers' AVX2+FMA and baseline
+// versions, picked at run time.
+__attribute__((always_inline)) inline void score_block(const float* q, const float* e, const float* norms, int64_t dims,
+                                                       Vec8* acc) {
   for (int j = 0; j < 8; ++j) std::memcpy(&acc[j], norms + 8 * j, sizeof(Vec8));
   for (int64_t k = 0; k < dims; ++k, e += kBlock) {
     const Vec8 qk = Vec8{} + (-2.f * q[k]);
@@ -28,14 +28,21 @@ void block_scores(const float* q, const float* e, const float* norms, int64_t di
       acc[j] += qk * v;
     }
   }
+}
+
+// One block's 64 scores, written out.
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+void block_scores(const float* q, const float* e, const float* norms, int64_t dims, float* scores) {
+  Vec8 acc[8];
+  score_block(q, e, norms, dims, acc);
   std::memcpy(scores, acc, sizeof(float) * kBlock);
 }
 
 typedef int32_t Vec8i __attribute__((vector_size(32)));
 
-// The first pooled index with the smallest score over `blocks` blocks, and that score: the scores
-// of block_scores, computed the same way (so the same values), with the running minimum and the
-// block it came from kept per lane in registers instead of a pass over every score.
+// The first pooled index with the smallest score over `blocks` blocks, and that score: the same
+// scores as block_scores, with the running minimum and the block it came from kept per lane in
+// registers instead of a pass over every score.
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 int64_t argmin_scores(const float* q, const float* e, const float* norms, int64_t blocks, int64_t dims,
                       float* best_score) {
@@ -46,17 +53,9 @@ int64_t argmin_scores(const float* q, const float* e, const float* norms, int64_
     best[j] = Vec8{} + inf;
     best_block[j] = Vec8i{};
   }
-  for (int64_t b = 0; b < blocks; ++b, norms += kBlock) {
+  for (int64_t b = 0; b < blocks; ++b, norms += kBlock, e += dims * kBlock) {
     Vec8 acc[8];
-    for (int j = 0; j < 8; ++j) std::memcpy(&acc[j], norms + 8 * j, sizeof(Vec8));
-    for (int64_t k = 0; k < dims; ++k, e += kBlock) {
-      const Vec8 qk = Vec8{} + (-2.f * q[k]);
-      for (int j = 0; j < 8; ++j) {
-        Vec8 v;
-        std::memcpy(&v, e + 8 * j, sizeof v);
-        acc[j] += qk * v;
-      }
-    }
+    score_block(q, e, norms, dims, acc);
     const Vec8i block = Vec8i{} + static_cast<int32_t>(b);
     for (int j = 0; j < 8; ++j) {
       const Vec8i better = acc[j] < best[j];  // strict: a lane keeps the first block of its minimum

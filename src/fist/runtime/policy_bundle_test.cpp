@@ -12,6 +12,7 @@
 #include "fist/common/atomic_file.h"
 #include "fist/common/rng.h"
 #include "fist/common/test_support.h"
+#include "fist/runtime/safetensors_test_support.h"
 #include "fist/runtime.h"
 #include "fist/runtime/safetensors.h"
 
@@ -84,18 +85,6 @@ void expect_same_actions(const FistPolicyOptions& o, int steps = 25) {
   }
 }
 
-// The bundle's bytes with its header changed by `change`.
-std::string with_header(const std::string& bytes, const std::function<void(nlohmann::json&)>& change) {
-  uint64_t n = 0;
-  std::memcpy(&n, bytes.data(), 8);
-  nlohmann::json header = nlohmann::json::parse(bytes.substr(8, n));
-  change(header);
-  const std::string text = header.dump();
-  const uint64_t m = text.size();
-  std::string out(8, '\0');
-  std::memcpy(out.data(), &m, 8);
-  return out + text + bytes.substr(8 + n);
-}
 
 }  // namespace
 
@@ -173,25 +162,25 @@ TEST(PolicyBundle, RefusesBadFilesNamingTheFileAndWhatWasExpected) {
   expect_error([&] { load_bytes(bytes.substr(0, bytes.size() / 2)); }, {bad, "truncated"});
   expect_error([&] { load_bytes(bytes.substr(0, 3)); }, {bad, "too short"});
   expect_error([&] { load_bytes("GIF89a" + bytes); }, {bad, "truncated file, or not a safetensors file"});
-  expect_error([&] { load_bytes(with_header(bytes, [](nlohmann::json& h) { h["__metadata__"]["format"] = "other"; })); },
+  expect_error([&] { load_bytes(with_safetensors_header(bytes, [](nlohmann::json& h) { h["__metadata__"]["format"] = "other"; })); },
                {bad, "not a fist policy bundle", "'other'"});
-  expect_error([&] { load_bytes(with_header(bytes, [](nlohmann::json& h) { h["__metadata__"].erase("format"); })); },
+  expect_error([&] { load_bytes(with_safetensors_header(bytes, [](nlohmann::json& h) { h["__metadata__"].erase("format"); })); },
                {bad, "not a fist policy bundle"});
   expect_error(
-      [&] { load_bytes(with_header(bytes, [](nlohmann::json& h) { h["__metadata__"]["format_version"] = "2"; })); },
+      [&] { load_bytes(with_safetensors_header(bytes, [](nlohmann::json& h) { h["__metadata__"]["format_version"] = "2"; })); },
       {bad, "format version 2", "reads version 1"});
   // A tensor whose size disagrees with the header's shape, and one whose shape disagrees with the settings.
-  expect_error([&] { load_bytes(with_header(bytes, [](nlohmann::json& h) { h["demos.states"]["shape"] = {15, 5}; })); },
+  expect_error([&] { load_bytes(with_safetensors_header(bytes, [](nlohmann::json& h) { h["demos.states"]["shape"] = {15, 5}; })); },
                {bad, "tensor 'demos.states'", "bytes of data", "[15, 5]"});
   expect_error([&] {
-    load_bytes(with_header(bytes, [](nlohmann::json& h) {
+    load_bytes(with_safetensors_header(bytes, [](nlohmann::json& h) {
       auto policy = nlohmann::json::parse(h["__metadata__"]["policy"].get<std::string>());
       policy["state_dim"] = 3;
       h["__metadata__"]["policy"] = policy.dump();
     }));
   }, {bad, "the distance encoder reads 4 inputs, the state has 3"});
   expect_error([&] {
-    load_bytes(with_header(bytes, [](nlohmann::json& h) {
+    load_bytes(with_safetensors_header(bytes, [](nlohmann::json& h) {
       auto policy = nlohmann::json::parse(h["__metadata__"]["policy"].get<std::string>());
       policy.erase("horizon");
       h["__metadata__"]["policy"] = policy.dump();

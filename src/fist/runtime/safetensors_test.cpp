@@ -10,6 +10,7 @@
 
 #include "fist/common/atomic_file.h"
 #include "fist/common/test_support.h"
+#include "fist/runtime/safetensors_test_support.h"
 
 namespace fist {
 namespace {
@@ -22,18 +23,6 @@ SafetensorsWriter two_tensors() {
   return w;
 }
 
-// The file's header as JSON, changed by `change`, written back with its new length.
-std::string with_header(const std::string& bytes, const std::function<void(nlohmann::json&)>& change) {
-  uint64_t n = 0;
-  std::memcpy(&n, bytes.data(), 8);
-  nlohmann::json header = nlohmann::json::parse(bytes.substr(8, n));
-  change(header);
-  const std::string text = header.dump();
-  const uint64_t m = text.size();
-  std::string out(8, '\0');
-  std::memcpy(out.data(), &m, 8);
-  return out + text + bytes.substr(8 + n);
-}
 
 }  // namespace
 
@@ -67,7 +56,7 @@ TEST(Safetensors, RefusesTruncatedAndMalformedFilesNamingThem) {
   expect_error([&] { SafetensorsFile::parse(std::string("\x04\0\0\0\0\0\0\0abcd", 12), "f.st"); }, {"f.st", "not a JSON object"});
   expect_error([&] { SafetensorsFile::parse(bytes + "xx", "f.st"); }, {"f.st", "2 bytes after the last tensor"});
   const auto changed = [&](const std::function<void(nlohmann::json&)>& change) {
-    return SafetensorsFile::parse(with_header(bytes, change), "f.st");
+    return SafetensorsFile::parse(with_safetensors_header(bytes, change), "f.st");
   };
   expect_error([&] { changed([](nlohmann::json& h) { h["b"]["shape"] = {3, 3}; }); },
                {"f.st", "tensor 'b'", "24 bytes of data", "[3, 3]", "needs 36"});
