@@ -14,6 +14,8 @@ class Environment {
 
   virtual int observation_size() const = 0;  // PointMaze 4, AntMaze 29, Kitchen 60
   virtual int action_size() const = 0;
+  // The range step() clips each action value to: low[k] <= action[k] <= high[k] (action_size() each).
+  virtual void action_range(double* low, double* high) const = 0;
   // The length of a start state (the task's own layout, e.g. PointMaze (x, y, vx, vy)).
   virtual int start_size() const = 0;
 

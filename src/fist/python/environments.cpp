@@ -3,7 +3,9 @@
 // terminated, truncated, info)), without depending on Gymnasium.
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -16,6 +18,81 @@
 namespace fist::python {
 
 namespace {
+
+// A scene setting given in Python as the command line would take it: a path, a string, or numbers
+// (target=(6, 6) as "6,6").
+std::string scene_option_text(py::handle value) {
+  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+  if (py::hasattr(value, "__fspath__")) return path_text(value);
+  if (py::isinstance<py::tuple>(value) || py::isinstance<py::list>(value) || py::isinstance<py::array>(value)) {
+    std::string text;
+    for (const auto item : py::iter(value)) {
+      if (!py::isinstance<py::int_>(item) && !py::isinstance<py::float_>(item) &&
+          !py::hasattr(item, "__float__"))
+        return std::string(py::str(value));
+      text += (text.empty() ? "" : ",") + std::string(py::repr(py::float_(py::reinterpret_borrow<py::object>(item))));
+    }
+    return text;
+  }
+  return std::string(py::str(value));
+}
+
+// fist.Box: a box-shaped space as Gymnasium's spaces.Box describes one (shape, dtype, low, high),
+// with its contains() and a seedable sample(); fist.gymnasium's environments hand out the
+// gymnasium.spaces.Box of the same values.
+class Box {
+ public:
+  Box(std::vector<double> low, std::vector<double> high) : low_(std::move(low)), high_(std::move(high)) {}
+
+  py::tuple shape() const { return py::make_tuple(low_.size()); }
+  py::array_t<double> low() const { return py::array_t<double>(static_cast<py::ssize_t>(low_.size()), low_.data()); }
+  py::array_t<double> high() const { return py::array_t<double>(static_cast<py::ssize_t>(high_.size()), high_.data()); }
+  // A float64 array of the box's shape within its bounds (NaN never is).
+  bool contains(py::handle x) const {
+    py::array a;
+    try {
+      a = py::array::ensure(x);
+    } catch (const py::error_already_set&) {
+      return false;
+    }
+    const std::string kind = a ? a.dtype().attr("kind").cast<std::string>() : std::string();
+    if (!a || a.ndim() != 1 || a.shape(0) != static_cast<py::ssize_t>(low_.size()) ||
+        (kind != "f" && kind != "i" && kind != "u"))
+      return false;
+    const auto v = a.cast<py::array_t<double, py::array::c_style | py::array::forcecast>>();
+    for (size_t k = 0; k < low_.size(); ++k) {
+      const double value = v.data()[k];
+      if (!(value >= low_[k] && value <= high_[k])) return false;
+    }
+    return true;
+  }
+  // Uniform within bounded coordinates; a standard normal where unbounded (Gymnasium's rule).
+  py::array_t<double> sample() {
+    py::array_t<double> out(static_cast<py::ssize_t>(low_.size()));
+    for (size_t k = 0; k < low_.size(); ++k) {
+      const bool lo = std::isfinite(low_[k]), hi = std::isfinite(high_[k]);
+      double v = rng_.normal();
+      if (lo && hi) v = rng_.uniform(low_[k], high_[k]);
+      else if (lo) v = low_[k] + std::fabs(v);
+      else if (hi) v = high_[k] - std::fabs(v);
+      out.mutable_data()[k] = v;
+    }
+    return out;
+  }
+  void seed(uint64_t seed) { rng_.seed_with(seed); }
+  bool operator==(const Box& o) const { return low_ == o.low_ && high_ == o.high_; }
+  std::string repr() const {
+    const auto range = [](const std::vector<double>& v) {
+      const bool same = std::all_of(v.begin(), v.end(), [&](double x) { return x == v.front() || (std::isnan(x) && std::isnan(v.front())); });
+      return same && !v.empty() ? py::str(py::float_(v.front())).cast<std::string>() : std::string("[...]");
+    };
+    return "Box(" + range(low_) + ", " + range(high_) + ", (" + std::to_string(low_.size()) + ",), float64)";
+  }
+
+ private:
+  std::vector<double> low_, high_;
+  Rng rng_{0};
+};
 
 class TaskEnvironment {
  public:
@@ -36,9 +113,7 @@ class TaskEnvironment {
       if (!found)
         throw py::value_error("make_env('" + task_name + "'): unknown setting '" + std::string(py::str(key)) +
                               "' (scene settings of " + task_->title() + ": " + (known.empty() ? "none" : known) + ")");
-      options[name] = py::isinstance<py::str>(value) || !py::hasattr(value, "__fspath__")
-                          ? std::string(py::str(value))
-                          : path_text(value);
+      options[name] = scene_option_text(value);
     }
     scene_ = task_->scene(variant_, options);
     env_ = scene_.environment();
@@ -50,12 +125,19 @@ class TaskEnvironment {
     reward_metric_ = metric_index(metrics_, reward_metric);
     obs_.resize(static_cast<size_t>(env_->observation_size()));
     values_.assign(metrics_.size(), 0.0);
+    std::vector<double> low(static_cast<size_t>(env_->action_size())), high(low.size());
+    env_->action_range(low.data(), high.data());
+    action_space_ = std::make_shared<Box>(low, high);
+    const double inf = std::numeric_limits<double>::infinity();
+    observation_space_ = std::make_shared<Box>(std::vector<double>(obs_.size(), -inf), std::vector<double>(obs_.size(), inf));
   }
 
   py::tuple reset(std::optional<uint64_t> seed, std::optional<py::dict> options) {
+    check_open("reset");
     if (seed) {
       base_seed_ = *seed;
       episode_ = 0;
+      np_random_ = py::module_::import("numpy").attr("random").attr("default_rng")(*seed);
     }
     // The first episode after seed S is the one `fist evaluate --starts 1 --runs 1 --seed S` runs.
     const uint64_t episode_seed = episode_ == 0 ? base_seed_ : derive_seed(base_seed_, episode_);
@@ -90,6 +172,7 @@ class TaskEnvironment {
   }
 
   py::tuple step(py::handle action_value) {
+    check_open("step");
     if (steps_ < 0) throw py::value_error("step: call reset() first");
     if (ended_) throw py::value_error("step: the episode has ended (terminated or truncated); call reset()");
     const auto action = checked_array<double>(action_value, "step: action", {env_->action_size()});
@@ -105,7 +188,9 @@ class TaskEnvironment {
       env_->observation(obs_.data());
       ++steps_;
       done = scorer_->after_step(*env_, obs_.data(), steps_);
-      scorer_->finish(steps_, max_steps_, values_.data());
+      // The metrics as they would stand if the episode ended now (a maze's length is the steps so
+      // far, not the cap a failed episode counts at the end).
+      scorer_->finish(steps_, done ? max_steps_ : steps_, values_.data());
     }
     const bool truncated = !done && steps_ >= max_steps_;
     ended_ = done || truncated;
@@ -131,6 +216,16 @@ class TaskEnvironment {
     env_->observation(obs_.data());
   }
 
+  std::shared_ptr<Box> action_space() const { return action_space_; }
+  std::shared_ptr<Box> observation_space() const { return observation_space_; }
+  // Gymnasium's np_random: a NumPy Generator, reseeded by reset(seed=...) (default_rng(seed)).
+  py::object np_random() {
+    if (np_random_.is_none()) np_random_ = py::module_::import("numpy").attr("random").attr("default_rng")();
+    return np_random_;
+  }
+  void close() { closed_ = true; }
+  bool closed() const { return closed_; }
+
   const Task& task() const { return *task_; }
   const std::string& variant() const { return variant_; }
   const Environment& env() const { return *env_; }
@@ -155,12 +250,31 @@ class TaskEnvironment {
   std::vector<double> obs_, values_;
   uint64_t base_seed_ = 0, episode_ = 0;
   int steps_ = -1;
-  bool ended_ = false;
+  bool ended_ = false, closed_ = false;
+  std::shared_ptr<Box> action_space_, observation_space_;
+  py::object np_random_ = py::none();
+
+  void check_open(const char* what) const {
+    if (closed_) throw py::value_error(std::string(what) + ": the environment was closed");
+  }
 };
 
 }  // namespace
 
 void bind_environments(py::module_& m) {
+  py::class_<Box, std::shared_ptr<Box>>(m, "Box",
+                                        "A box-shaped space as gymnasium.spaces.Box describes one: shape, dtype (float64),\n"
+                                        "low and high; contains(x), and sample() after seed(n).")
+      .def_property_readonly("shape", &Box::shape)
+      .def_property_readonly("dtype", [](const Box&) { return py::dtype::of<double>(); })
+      .def_property_readonly("low", &Box::low)
+      .def_property_readonly("high", &Box::high)
+      .def("contains", &Box::contains, py::arg("x"), "Whether x is a vector of this shape within the bounds.")
+      .def("__contains__", &Box::contains)
+      .def("sample", &Box::sample, "A point of the box: uniform where bounded, normal where not.")
+      .def("seed", &Box::seed, py::arg("seed"), "Seeds sample().")
+      .def("__eq__", [](const Box& a, const Box& b) { return a == b; })
+      .def("__repr__", &Box::repr);
   m.def(
       "tasks",
       [] {
@@ -190,6 +304,23 @@ void bind_environments(py::module_& m) {
       .def("observation", &TaskEnvironment::observation_array, "The current observation.")
       .def("state", &TaskEnvironment::state, "The complete simulator state (enough to continue exactly from here).")
       .def("set_state", &TaskEnvironment::set_state, py::arg("state"), "Restores a state() taken earlier.")
+      .def_property_readonly("observation_space", &TaskEnvironment::observation_space,
+                             "The observations' Box: float64 (observation_size,), unbounded.")
+      .def_property_readonly("action_space", &TaskEnvironment::action_space,
+                             "The actions' Box: float64 (action_size,) within the range step() clips to ([-1, 1]).")
+      .def_property_readonly("metadata", [](const TaskEnvironment&) {
+             py::dict d;
+             d["render_modes"] = py::list();
+             return d;
+           }, "Gymnasium's metadata: the render modes (none yet).")
+      .def_property_readonly("render_mode", [](const TaskEnvironment&) { return py::none(); })
+      .def_property_readonly("spec", [](const TaskEnvironment&) { return py::none(); },
+                             "None: made by make_env, not by a registry.")
+      .def_property_readonly("np_random", &TaskEnvironment::np_random,
+                             "A NumPy Generator, reseeded by reset(seed=...) as Gymnasium seeds its own.")
+      .def_property_readonly("unwrapped", [](py::object self) { return self; })
+      .def("close", &TaskEnvironment::close, "Ends the environment: reset and step raise afterwards.")
+      .def_property_readonly("closed", &TaskEnvironment::closed)
       .def_property_readonly("task", [](const TaskEnvironment& e) { return e.task().name(); })
       .def_property_readonly("variant", &TaskEnvironment::variant)
       .def_property_readonly("observation_size", [](const TaskEnvironment& e) { return e.env().observation_size(); })

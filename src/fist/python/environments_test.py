@@ -113,3 +113,84 @@ def test_unknown_tasks_variants_and_settings_are_named():
         fist.make_env("pointmaze", "middle")
     with pytest.raises(ValueError, match="unknown setting 'layuot'.*layout"):
         fist.make_env("pointmaze", layuot="large")
+
+
+def kitchen_model_or_skip():
+    if not os.environ.get("FIST_KITCHEN_MODEL_DIR"):
+        why = "the D4RL kitchen model was not found: set FIST_KITCHEN_MODEL_DIR to a folder in D4RL's d4rl/kitchen/ layout"
+        if os.environ.get("CI") in ("true", "1"):
+            pytest.fail(why + " (CI=true does not let Kitchen tests skip)")
+        pytest.skip(why)
+
+
+# The properties Gymnasium's env checker (gymnasium.utils.env_checker.check_env and its passive
+# checker) holds an environment to, tested here without importing gymnasium.
+@pytest.mark.parametrize("task", ["pointmaze", "antmaze", "kitchen"])
+def test_spaces_seeding_and_step_types_as_gymnasiums_checker_asks(task):
+    if task == "kitchen":
+        kitchen_model_or_skip()
+    env = fist.make_env(task, max_episode_steps=5)
+    obs_space, act_space = env.observation_space, env.action_space
+    assert obs_space.shape == (env.observation_size,) and act_space.shape == (env.action_size,)
+    assert obs_space.dtype == np.float64 and act_space.dtype == np.float64
+    np.testing.assert_array_equal(act_space.low, -np.ones(env.action_size))
+    np.testing.assert_array_equal(act_space.high, np.ones(env.action_size))
+    assert env.metadata == {"render_modes": []} and env.render_mode is None and env.spec is None
+    assert env.unwrapped is env
+    # reset(seed) is deterministic, and its observation lies in the space.
+    first, info = env.reset(seed=3)
+    assert isinstance(info, dict) and first.dtype == np.float64 and first in obs_space
+    again, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(first, again)
+    draw = env.np_random.random()
+    env.reset(seed=3)
+    assert env.np_random.random() == draw  # np_random reseeded as Gymnasium does
+    # step's types, until the cap truncates.
+    act_space.seed(0)
+    for t in range(5):
+        obs, reward, terminated, truncated, info = env.step(act_space.sample())
+        assert obs.dtype == np.float64 and obs.shape == obs_space.shape and obs in obs_space
+        assert isinstance(reward, float) and isinstance(terminated, bool) and isinstance(truncated, bool)
+        assert isinstance(info, dict)
+        if terminated or truncated:
+            break
+    assert truncated or terminated
+    env.close()
+    with pytest.raises(ValueError, match="closed"):
+        env.reset()
+
+
+@pytest.mark.parametrize("task", ["pointmaze", "antmaze", "kitchen"])
+def test_actions_beyond_the_bounds_are_clipped_to_them(task):
+    if task == "kitchen":
+        kitchen_model_or_skip()
+    beyond = 3.0 * np.linspace(-1.0, 1.0, fist.make_env(task).action_size) + 0.1
+    outcomes = []
+    for action in (beyond, np.clip(beyond, -1.0, 1.0)):
+        env = fist.make_env(task)
+        env.reset(seed=1)
+        outcomes.append(env.step(action)[0])
+    assert not fist.make_env(task).action_space.contains(beyond)
+    np.testing.assert_array_equal(outcomes[0], outcomes[1])
+
+
+def test_a_box_holds_what_lies_within_it_and_samples_there():
+    box = fist.make_env("pointmaze").action_space
+    assert box.contains(np.array([0.5, -1.0])) and [1, 1] in box
+    assert not box.contains(np.array([0.5, 1.5])) and not box.contains(np.array([np.nan, 0.0]))
+    assert not box.contains(np.zeros(3)) and not box.contains("ab")
+    box.seed(4)
+    samples = [box.sample() for _ in range(100)]
+    assert all(s in box for s in samples) and len({tuple(s) for s in samples}) == 100
+    box.seed(4)
+    np.testing.assert_array_equal(box.sample(), samples[0])
+
+
+def test_the_length_so_far_and_a_target_given_as_numbers():
+    env = fist.make_env("pointmaze", "left", max_episode_steps=50)
+    env.reset(seed=0)
+    assert env.step(np.zeros(2))[4]["metrics"]["length"] == 1.0  # not the cap a failed episode counts
+    for target in [(6, 6), [6.0, 6.0], np.array([6.0, 6.0])]:
+        assert fist.make_env("pointmaze", "left", target=target).reset(seed=0)[0].shape == (4,)
+    with pytest.raises(fist.Error, match=r"target \(100, 100\) lies outside the maze"):
+        fist.make_env("pointmaze", "left", target=(100, 100))

@@ -84,6 +84,9 @@ class Kitchen final : public Environment {
 
   int observation_size() const override { return kObservationSize; }
   int action_size() const override { return kRobotDofs; }
+  void action_range(double* low, double* high) const override {  // step() clips to [-1, 1]
+    for (int k = 0; k < action_size(); ++k) low[k] = -1.0, high[k] = 1.0;
+  }
   // A start is qpos (30) then qvel (29).
   int start_size() const override { return kQpos + kQvel; }
   // Seeds the observation noise stream (the next reset_to draws from it).

@@ -26,6 +26,7 @@ class NoEnvironment final : public Environment {
   int observation_size() const override { return 60; }
   int action_size() const override { return 9; }
   int start_size() const override { return 59; }
+  void action_range(double*, double*) const override {}
   void reset_to(const double*) override {}
   void step(const double*) override {}
   void observation(double*) const override {}

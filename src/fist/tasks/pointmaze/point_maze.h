@@ -46,6 +46,9 @@ class PointMaze final : public Environment {
 
   int observation_size() const override { return 4; }
   int action_size() const override { return 2; }
+  void action_range(double* low, double* high) const override {  // step() clips to [-1, 1]
+    for (int k = 0; k < action_size(); ++k) low[k] = -1.0, high[k] = 1.0;
+  }
   int start_size() const override { return 4; }
   // Start (x, y, vx, vy).
   void reset_to(const double* start) override { reset_to(start[0], start[1], start[2], start[3]); }
