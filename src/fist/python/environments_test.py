@@ -123,8 +123,10 @@ def kitchen_model_or_skip():
         pytest.skip(why)
 
 
-# The properties Gymnasium's env checker (gymnasium.utils.env_checker.check_env and its passive
-# checker) holds an environment to, tested here without importing gymnasium.
+# The properties Gymnasium's env checker holds an environment to (gymnasium/utils/env_checker.py's
+# check_env: the spaces, check_reset_return_type, check_reset_seed_determinism,
+# check_step_determinism and the close check; passive_env_checker.py's step types), tested here
+# without importing gymnasium.
 @pytest.mark.parametrize("task", ["pointmaze", "antmaze", "kitchen"])
 def test_spaces_seeding_and_step_types_as_gymnasiums_checker_asks(task):
     if task == "kitchen":
@@ -137,14 +139,32 @@ def test_spaces_seeding_and_step_types_as_gymnasiums_checker_asks(task):
     np.testing.assert_array_equal(act_space.high, np.ones(env.action_size))
     assert env.metadata == {"render_modes": []} and env.render_mode is None and env.spec is None
     assert env.unwrapped is env
-    # reset(seed) is deterministic, and its observation lies in the space.
-    first, info = env.reset(seed=3)
+    # check_reset_seed_determinism's sequence: reset(seed=123), reset(), again; every observation in
+    # the space, the same sequence twice, np_random's state a function of the seed.
+    first, info = env.reset(seed=123)
     assert isinstance(info, dict) and first.dtype == np.float64 and first in obs_space
-    again, _ = env.reset(seed=3)
-    np.testing.assert_array_equal(first, again)
-    draw = env.np_random.random()
+    state_123 = env.np_random.bit_generator.state
+    second = env.reset()[0]
+    third, fourth = env.reset(seed=123)[0], env.reset()[0]
+    assert second in obs_space and third in obs_space and fourth in obs_space
+    np.testing.assert_array_equal(first, third)
+    np.testing.assert_array_equal(second, fourth)
+    env.reset(seed=123)
+    assert env.np_random.bit_generator.state == state_123
+    env.reset(seed=456)
+    assert env.np_random.bit_generator.state != state_123
+    # check_step_determinism: the same seed and action give the same step, np_random untouched.
+    act_space.seed(123)
+    action = act_space.sample()
+    env.reset(seed=123)
+    step_0 = env.step(action)
+    rng_state = env.np_random.bit_generator.state
+    env.reset(seed=123)
+    step_1 = env.step(action)
+    assert env.np_random.bit_generator.state == rng_state
+    np.testing.assert_array_equal(step_0[0], step_1[0])
+    assert step_0[1:4] == step_1[1:4] and step_0[4] == step_1[4] and step_0[3] is False
     env.reset(seed=3)
-    assert env.np_random.random() == draw  # np_random reseeded as Gymnasium does
     # step's types, until the cap truncates.
     act_space.seed(0)
     for t in range(5):
@@ -156,6 +176,7 @@ def test_spaces_seeding_and_step_types_as_gymnasiums_checker_asks(task):
             break
     assert truncated or terminated
     env.close()
+    env.close()  # the checker: closing twice is allowed
     with pytest.raises(ValueError, match="closed"):
         env.reset()
 
