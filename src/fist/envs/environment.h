@@ -30,6 +30,13 @@ class Environment {
   // Writes the current observation (observation_size() values).
   virtual void observation(double* out) const = 0;
 
+  // Simulated seconds one step() advances (its physics steps times their timestep).
+  virtual double step_seconds() const = 0;
+
+  // The current state drawn from the task's own camera, as RGB rows top-down ([height][width][3]
+  // bytes into `rgb`; MuJoCo's renderer, offscreen). False where the environment cannot draw itself.
+  virtual bool render(int /*width*/, int /*height*/, uint8_t* /*rgb*/) { return false; }
+
   // The complete simulator state, enough to continue exactly from here.
   virtual std::vector<double> state() const = 0;
   virtual void set_state(const std::vector<double>& state) = 0;

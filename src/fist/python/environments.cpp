@@ -97,8 +97,13 @@ class Box {
 class TaskEnvironment {
  public:
   TaskEnvironment(const std::string& task_name, std::optional<std::string> variant, std::optional<int> max_steps,
-                  const py::kwargs& scene_kwargs)
-      : task_(&find_task(task_name)) {
+                  std::optional<std::string> render_mode, int width, int height, const py::kwargs& scene_kwargs)
+      : task_(&find_task(task_name)), render_mode_(std::move(render_mode)), width_(width), height_(height) {
+    if (render_mode_ && *render_mode_ != "rgb_array")
+      throw py::value_error("render_mode: expected None or 'rgb_array', got '" + *render_mode_ + "'");
+    if (width < 1 || height < 1 || width > 4096 || height > 4096)
+      throw py::value_error("width, height: expected 1..4096 pixels each, got " + std::to_string(width) + " x " +
+                            std::to_string(height));
     variant_ = variant ? *variant : task_->variants().front();
     task_->check_variant(variant_);
     std::map<std::string, std::string> options;
@@ -216,6 +221,31 @@ class TaskEnvironment {
     env_->observation(obs_.data());
   }
 
+  // Gymnasium's render(): the frame as a (height, width, 3) uint8 array with render_mode
+  // "rgb_array"; None without a render mode.
+  py::object render() {
+    check_open("render");
+    if (!render_mode_) return py::none();
+    py::array_t<uint8_t> frame(std::vector<py::ssize_t>{height_, width_, 3});
+    uint8_t* rgb = frame.mutable_data();
+    bool drawn = false;
+    {
+      py::gil_scoped_release release;
+      drawn = env_->render(width_, height_, rgb);
+    }
+    if (!drawn) throw py::value_error("render: " + task_->title() + "'s environment cannot draw itself");
+    return std::move(frame);
+  }
+  py::dict metadata() const {
+    py::dict d;
+    py::list modes;
+    modes.append("rgb_array");
+    d["render_modes"] = modes;
+    d["render_fps"] = 1.0 / env_->step_seconds();
+    return d;
+  }
+  py::object render_mode() const { return render_mode_ ? py::object(py::str(*render_mode_)) : py::none(); }
+
   std::shared_ptr<Box> action_space() const { return action_space_; }
   std::shared_ptr<Box> observation_space() const { return observation_space_; }
   // Gymnasium's np_random: a NumPy Generator, reseeded by reset(seed=...) (default_rng(seed)).
@@ -251,6 +281,8 @@ class TaskEnvironment {
   uint64_t base_seed_ = 0, episode_ = 0;
   int steps_ = -1;
   bool ended_ = false, closed_ = false;
+  std::optional<std::string> render_mode_;
+  int width_, height_;
   std::shared_ptr<Box> action_space_, observation_space_;
   py::object np_random_ = py::none();
 
@@ -308,12 +340,13 @@ void bind_environments(py::module_& m) {
                              "The observations' Box: float64 (observation_size,), unbounded.")
       .def_property_readonly("action_space", &TaskEnvironment::action_space,
                              "The actions' Box: float64 (action_size,) within the range step() clips to ([-1, 1]).")
-      .def_property_readonly("metadata", [](const TaskEnvironment&) {
-             py::dict d;
-             d["render_modes"] = py::list();
-             return d;
-           }, "Gymnasium's metadata: the render modes (none yet).")
-      .def_property_readonly("render_mode", [](const TaskEnvironment&) { return py::none(); })
+      .def_property_readonly("metadata", &TaskEnvironment::metadata,
+                             "Gymnasium's metadata: render_modes (['rgb_array']) and render_fps (control steps per simulated second).")
+      .def_property_readonly("render_mode", &TaskEnvironment::render_mode)
+      .def("render", &TaskEnvironment::render,
+           "With render_mode='rgb_array': the current state drawn by MuJoCo's renderer (offscreen, in software) as a\n"
+           "(height, width, 3) uint8 array: the maze from above, the ant from behind, the kitchen beside the robot.\n"
+           "None without a render mode.")
       .def_property_readonly("spec", [](const TaskEnvironment&) { return py::none(); },
                              "None: made by make_env, not by a registry.")
       .def_property_readonly("np_random", &TaskEnvironment::np_random,
@@ -336,11 +369,15 @@ void bind_environments(py::module_& m) {
   m.def(
       "make_env",
       [](const std::string& task, std::optional<std::string> variant, std::optional<int> max_episode_steps,
-         const py::kwargs& kwargs) { return std::make_unique<TaskEnvironment>(task, variant, max_episode_steps, kwargs); },
+         std::optional<std::string> render_mode, int width, int height, const py::kwargs& kwargs) {
+        return std::make_unique<TaskEnvironment>(task, variant, max_episode_steps, render_mode, width, height, kwargs);
+      },
       py::arg("task"), py::arg("variant") = py::none(), py::arg("max_episode_steps") = py::none(),
+      py::arg("render_mode") = py::none(), py::arg("width") = 480, py::arg("height") = 480,
       "The environment of `task` (see tasks()) in `variant`'s scene (default: the first variant), episodes\n"
       "capped at max_episode_steps (default: the task's paper budget). Keyword arguments are the task's scene\n"
-      "settings, as `fist evaluate <task> --help` lists them (PointMaze: layout=, target=).");
+      "settings, as `fist evaluate <task> --help` lists them (PointMaze: layout=, target=). render_mode='rgb_array'\n"
+      "makes render() return frames of width x height pixels.");
 }
 
 }  // namespace fist::python

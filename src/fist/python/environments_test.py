@@ -137,7 +137,8 @@ def test_spaces_seeding_and_step_types_as_gymnasiums_checker_asks(task):
     assert obs_space.dtype == np.float64 and act_space.dtype == np.float64
     np.testing.assert_array_equal(act_space.low, -np.ones(env.action_size))
     np.testing.assert_array_equal(act_space.high, np.ones(env.action_size))
-    assert env.metadata == {"render_modes": []} and env.render_mode is None and env.spec is None
+    assert env.metadata["render_modes"] == ["rgb_array"] and env.render_mode is None and env.spec is None
+    assert env.metadata["render_fps"] == pytest.approx({"pointmaze": 100.0, "antmaze": 10.0, "kitchen": 12.5}[task])
     assert env.unwrapped is env
     # check_reset_seed_determinism's sequence: reset(seed=123), reset(), again; every observation in
     # the space, the same sequence twice, np_random's state a function of the seed.
@@ -215,3 +216,26 @@ def test_the_length_so_far_and_a_target_given_as_numbers():
         assert fist.make_env("pointmaze", "left", target=target).reset(seed=0)[0].shape == (4,)
     with pytest.raises(fist.Error, match=r"target \(100, 100\) lies outside the maze"):
         fist.make_env("pointmaze", "left", target=(100, 100))
+
+
+@pytest.mark.parametrize("task", ["pointmaze", "antmaze", "kitchen"])
+def test_render_draws_the_state_as_an_rgb_array(task):
+    if task == "kitchen":
+        kitchen_model_or_skip()
+    env = fist.make_env(task, render_mode="rgb_array", width=64, height=48)
+    assert env.render_mode == "rgb_array"
+    env.reset(seed=0)
+    frame = env.render()
+    # What Gymnasium's render checker asks of rgb_array: (height, width, 3) uint8.
+    assert isinstance(frame, np.ndarray) and frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    assert frame.std() > 1.0  # a picture, not a blank
+    np.testing.assert_array_equal(env.render(), frame)  # the same state draws the same
+    env.set_state(env.state())
+    np.testing.assert_array_equal(env.render(), frame)
+    if task == "pointmaze":  # the point moves, and so does its picture
+        for _ in range(30):
+            env.step(np.array([1.0, 1.0]))
+        assert not np.array_equal(env.render(), frame)
+    assert fist.make_env(task).render() is None  # no render mode: nothing drawn, as in Gymnasium
+    with pytest.raises(ValueError, match="render_mode: expected None or 'rgb_array', got 'human'"):
+        fist.make_env(task, render_mode="human")

@@ -150,6 +150,21 @@ void AntMaze::observation(double* out) const {
   std::copy(data_->qvel, data_->qvel + kQvel, out + kQpos);
 }
 
+// Following the ant from behind and above: the whole maze is too large to show the ant at a
+// frame's size.
+double AntMaze::step_seconds() const { return kFrameSkip * model_->model()->opt.timestep; }
+
+bool AntMaze::render(int width, int height, uint8_t* rgb) {
+  RenderCamera camera;
+  camera.lookat[0] = data_->qpos[0];
+  camera.lookat[1] = data_->qpos[1];
+  camera.distance = 12;
+  camera.azimuth = 90;
+  camera.elevation = -55;
+  render_frame(renderer_, model_->model(), data_, camera, width, height, rgb);
+  return true;
+}
+
 std::vector<double> AntMaze::state() const {
   std::vector<double> s(data_->qpos, data_->qpos + kQpos);
   s.insert(s.end(), data_->qvel, data_->qvel + kQvel);

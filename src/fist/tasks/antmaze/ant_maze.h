@@ -9,6 +9,7 @@
 
 #include "fist/common/rng.h"
 #include "fist/envs/environment.h"
+#include "fist/envs/offscreen_renderer.h"
 #include "fist/envs/maze_layout.h"
 
 struct mjModel_;
@@ -79,6 +80,8 @@ class AntMaze final : public Environment {
   // qpos, qvel and the solver's warm start, so a restored state steps bit-exactly as the original.
   std::vector<double> state() const override;
   void set_state(const std::vector<double>& state) override;
+  bool render(int width, int height, uint8_t* rgb) override;
+  double step_seconds() const override;
 
   // D4RL's reset noise around the standing pose at (x, y): qpos0 + U(-0.1, 0.1) on every
   // coordinate (then x, y moved to the given point), qvel ~ N(0, 0.1^2).
@@ -104,6 +107,7 @@ class AntMaze final : public Environment {
   std::shared_ptr<const AntMazeModel> model_;
   mjData_* data_ = nullptr;
   std::array<double, 2> target_{0.0, 0.0};
+  std::unique_ptr<OffscreenRenderer> renderer_;  // made at the first render()
 };
 
 }  // namespace fist

@@ -11,6 +11,7 @@
 
 #include "fist/common/rng.h"
 #include "fist/envs/environment.h"
+#include "fist/envs/offscreen_renderer.h"
 #include "fist/tasks/kitchen/kitchen_subtasks.h"
 
 struct mjModel_;
@@ -110,6 +111,8 @@ class Kitchen final : public Environment {
   // state steps and observes bit-exactly as the original would.
   std::vector<double> state() const override;
   void set_state(const std::vector<double>& state) override;
+  bool render(int width, int height, uint8_t* rgb) override;
+  double step_seconds() const override;
   size_t state_size() const;
 
   void set_goal(std::vector<KitchenSubtask> goal);
@@ -140,6 +143,7 @@ class Kitchen final : public Environment {
   std::array<double, kQpos> observed_{};  // the noisy qpos of the current state
   std::array<double, kQpos> noise_{};     // kNoiseRatio x the config's amplitudes
   Rng rng_;
+  std::unique_ptr<OffscreenRenderer> renderer_;  // made at the first render()
 };
 
 // A start (qpos, then qvel) at D4RL's reset, at rest, with each of the arm's 7 joints moved by

@@ -27,6 +27,7 @@ class NoEnvironment final : public Environment {
   int action_size() const override { return 9; }
   int start_size() const override { return 59; }
   void action_range(double*, double*) const override {}
+  double step_seconds() const override { return 0.08; }
   void reset_to(const double*) override {}
   void step(const double*) override {}
   void observation(double*) const override {}

@@ -27,15 +27,15 @@ std::string PointMazeModel::mjcf(const MazeLayout& layout) {
        // The ground touches the sphere only along z, which no joint can move: leaving it out of
        // collision changes no trajectory and saves a contact per step.
        "    <geom name=\"ground\" type=\"plane\" size=\"40 40 0.25\" pos=\"0 0 -0.1\" contype=\"0\" "
-       "conaffinity=\"0\"/>\n"
+       "conaffinity=\"0\" rgba=\"0.85 0.85 0.8 1\"/>\n"
        "    <body name=\"particle\" pos=\"1.2 1.2 0\">\n"
-       "      <geom name=\"particle_geom\" type=\"sphere\" size=\"0.1\" contype=\"1\"/>\n"
+       "      <geom name=\"particle_geom\" type=\"sphere\" size=\"0.1\" contype=\"1\" rgba=\"0.85 0.2 0.1 1\"/>\n"
        "      <joint name=\"ball_x\" type=\"slide\" pos=\"0 0 0\" axis=\"1 0 0\"/>\n"
        "      <joint name=\"ball_y\" type=\"slide\" pos=\"0 0 0\" axis=\"0 1 0\"/>\n"
        "    </body>\n";
   for (const auto& c : layout.wall_cells())
     x << "    <geom name=\"wall_" << c.row << "_" << c.col << "\" type=\"box\" pos=\"" << c.row + 1 << " "
-      << c.col + 1 << " 0\" size=\"0.5 0.5 0.2\"/>\n";
+      << c.col + 1 << " 0\" size=\"0.5 0.5 0.2\" rgba=\"0.3 0.32 0.4 1\"/>\n";  // colours: render() only
   x << "  </worldbody>\n"
        "  <actuator>\n"
        "    <motor joint=\"ball_x\" ctrlrange=\"-1 1\" ctrllimited=\"true\" gear=\"100\"/>\n"
@@ -115,6 +115,21 @@ double PointMaze::distance_to_target() const {
 }
 
 bool PointMaze::success() const { return distance_to_target() <= kSuccessRadius; }
+
+// Top-down over the whole maze (walls stand at (row + 1, col + 1)).
+double PointMaze::step_seconds() const { return model_->model()->opt.timestep; }
+
+bool PointMaze::render(int width, int height, uint8_t* rgb) {
+  const MazeLayout& maze = layout();
+  RenderCamera camera;
+  camera.lookat[0] = (maze.rows() + 1) / 2.0;
+  camera.lookat[1] = (maze.cols() + 1) / 2.0;
+  camera.distance = std::max(maze.rows(), maze.cols()) + 1.5;  // the maze fills a 4:3 frame
+  camera.azimuth = 180;  // rows down the frame, columns across, as the layout is written
+  camera.elevation = -90;
+  render_frame(renderer_, model_->model(), data_, camera, width, height, rgb);
+  return true;
+}
 
 std::vector<double> PointMaze::state() const {
   return {data_->qpos[0], data_->qpos[1], data_->qvel[0], data_->qvel[1], data_->qacc_warmstart[0],

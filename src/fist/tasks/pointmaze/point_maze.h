@@ -8,6 +8,7 @@
 
 #include "fist/common/rng.h"
 #include "fist/envs/environment.h"
+#include "fist/envs/offscreen_renderer.h"
 #include "fist/envs/maze_layout.h"
 
 struct mjModel_;
@@ -62,6 +63,8 @@ class PointMaze final : public Environment {
   // bit-exactly as the original would.
   std::vector<double> state() const override;
   void set_state(const std::vector<double>& state) override;
+  bool render(int width, int height, uint8_t* rgb) override;
+  double step_seconds() const override;
 
   // Resets to a uniformly drawn free cell (+ U(-0.1, 0.1) per axis, qvel ~ N(0, 0.1^2)),
   // continuing this environment's random stream.
@@ -83,6 +86,7 @@ class PointMaze final : public Environment {
   mjData_* data_ = nullptr;
   std::array<double, 2> target_{0.0, 0.0};
   Rng rng_;
+  std::unique_ptr<OffscreenRenderer> renderer_;  // made at the first render()
 };
 
 }  // namespace fist
