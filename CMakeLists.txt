@@ -192,7 +192,20 @@ if(FIST_BUILD_PYTHON)
   file(GLOB FIST_PYTHON_SOURCES CONFIGURE_DEPENDS src/fist/python/*.cpp)
   # NO_EXTRAS: no link-time optimisation, which would add minutes on 2 cores for a binding layer.
   pybind11_add_module(fist_python MODULE NO_EXTRAS ${FIST_PYTHON_SOURCES})
-  set_target_properties(fist_python PROPERTIES OUTPUT_NAME fist LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+  # The package build/python/fist/: the compiled module (_fist) and the Python files beside it
+  # (src/fist/python/package/), copied at every build.
+  set_target_properties(fist_python PROPERTIES OUTPUT_NAME _fist LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/fist)
+  file(GLOB FIST_PYTHON_PACKAGE_FILES CONFIGURE_DEPENDS src/fist/python/package/*.py)
+  set(FIST_PYTHON_PACKAGE_COPIES "")
+  foreach(py ${FIST_PYTHON_PACKAGE_FILES})
+    get_filename_component(name ${py} NAME)
+    add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/python/fist/${name}
+                       COMMAND ${CMAKE_COMMAND} -E copy ${py} ${CMAKE_BINARY_DIR}/python/fist/${name}
+                       DEPENDS ${py} COMMENT "Copying ${name} into the Python package")
+    list(APPEND FIST_PYTHON_PACKAGE_COPIES ${CMAKE_BINARY_DIR}/python/fist/${name})
+  endforeach()
+  add_custom_target(fist_python_package ALL DEPENDS ${FIST_PYTHON_PACKAGE_COPIES})
+  add_dependencies(fist_python fist_python_package)
   target_compile_options(fist_python PRIVATE -Wall -Wextra)
   target_link_libraries(fist_python PRIVATE fist_cli)
   add_dependencies(fist_python fist_check_layers)
@@ -252,5 +265,6 @@ if(FIST_BUILD_PYTHON)
   # to PYTHONPATH.
   set(FIST_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
       CACHE STRING "where the Python module is installed, relative to the prefix")
-  install(TARGETS fist_python LIBRARY DESTINATION ${FIST_PYTHON_INSTALL_DIR})
+  install(TARGETS fist_python LIBRARY DESTINATION ${FIST_PYTHON_INSTALL_DIR}/fist)
+  install(FILES ${FIST_PYTHON_PACKAGE_FILES} DESTINATION ${FIST_PYTHON_INSTALL_DIR}/fist)
 endif()

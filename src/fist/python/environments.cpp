@@ -316,6 +316,9 @@ void bind_environments(py::module_& m) {
       },
       "The registered tasks' names (make_env, evaluate and reproduce take them).");
   m.def(
+      "episode_steps", [](const std::string& task) { return find_task(task).budget("paper").max_steps; },
+      py::arg("task"), "The task's episode cap (its paper budget's): make_env's default max_episode_steps.");
+  m.def(
       "variants", [](const std::string& task) { return find_task(task).variants(); }, py::arg("task"),
       "A task's variants (PointMaze's and AntMaze's regions, the Kitchen's tasks), in report order.");
   py::class_<TaskEnvironment>(m, "Env",

@@ -1,4 +1,5 @@
 """fist.make_env: every task's environment with Gymnasium's reset/step convention."""
+import importlib
 import json
 import os
 
@@ -239,3 +240,19 @@ def test_render_draws_the_state_as_an_rgb_array(task):
     assert fist.make_env(task).render() is None  # no render mode: nothing drawn, as in Gymnasium
     with pytest.raises(ValueError, match="render_mode: expected None or 'rgb_array', got 'human'"):
         fist.make_env(task, render_mode="human")
+
+
+def test_fist_gymnasium_registers_the_tasks_or_says_how_to_get_gymnasium():
+    try:
+        import gymnasium
+    except ImportError:  # as on Debian, which packages no gymnasium: the module says what to install
+        with pytest.raises(ImportError, match=r"needs the gymnasium package \(`pip install gymnasium`"):
+            importlib.import_module("fist.gymnasium")
+        assert fist.make_env("pointmaze").action_space.shape == (2,)  # the rest of fist is unaffected
+        return
+    fist_gymnasium = importlib.import_module("fist.gymnasium")
+    from gymnasium.utils.env_checker import check_env
+    assert "fist/PointMaze-Left-v0" in fist_gymnasium.ids and "fist/AntMaze-Bottom-v0" in fist_gymnasium.ids
+    env = gymnasium.make("fist/PointMaze-Left-v0")
+    assert env.spec.max_episode_steps == fist.episode_steps("pointmaze")
+    check_env(env.unwrapped)

@@ -1,12 +1,12 @@
-// The `fist` Python module: the library's datasets, environments, policies and commands from
-// Python (docs/python.md).
+// fist._fist, the compiled part of the `fist` Python package (package/__init__.py re-exports it):
+// the library's datasets, environments, policies and commands from Python (docs/python.md).
 #include <pybind11/pybind11.h>
 
 #include "fist/common/build_info.h"
 #include "fist/common/rng.h"
 #include "fist/python/bindings.h"
 
-PYBIND11_MODULE(fist, m) {
+PYBIND11_MODULE(_fist, m) {
   m.doc() =
       "fist: hierarchical few-shot imitation with skill transition models (FIST), from Python.\n\n"
       "Datasets as dicts of NumPy arrays (read_dataset, write_dataset, split_episodes), environments of\n"
