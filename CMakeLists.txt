@@ -29,12 +29,12 @@ include(GNUInstallDirs)
 # One static library per layer, lowest first; each links only the layers below it, and
 # cmake/check_layers.cmake fails the build when a file includes a header from a layer above its own.
 file(GLOB_RECURSE FIST_ALL_SOURCES CONFIGURE_DEPENDS src/fist/*.cpp src/fist/*.h)
-set(FIST_LAYER_STAMP ${CMAKE_BINARY_DIR}/check_layers.stamp)
+set(FIST_LAYER_STAMP ${PROJECT_BINARY_DIR}/check_layers.stamp)
 add_custom_command(
   OUTPUT ${FIST_LAYER_STAMP}
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}/src -DSTAMP=${FIST_LAYER_STAMP}
-          -P ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake
-  DEPENDS ${FIST_ALL_SOURCES} ${CMAKE_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/src -DSTAMP=${FIST_LAYER_STAMP}
+          -P ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake
+  DEPENDS ${FIST_ALL_SOURCES} ${PROJECT_SOURCE_DIR}/cmake/check_layers.cmake
   COMMENT "Checking the include layering")
 add_custom_target(fist_check_layers DEPENDS ${FIST_LAYER_STAMP})
 
@@ -56,7 +56,7 @@ function(fist_uses_torch file out)
       break()
     endif()
     string(REGEX MATCH "\"(fist/[^\"]+)\"" _ "${line}")
-    set(header "${CMAKE_SOURCE_DIR}/src/${CMAKE_MATCH_1}")
+    set(header "${PROJECT_SOURCE_DIR}/src/${CMAKE_MATCH_1}")
     if(EXISTS "${header}")
       fist_uses_torch("${header}" header_uses)
       if(header_uses)
@@ -109,7 +109,7 @@ function(fist_layer layer)
   list(FILTER sources EXCLUDE REGEX "src/fist/cli/main\\.cpp$")
   if(sources)
     add_library(fist_${layer} STATIC ${sources})
-    target_include_directories(fist_${layer} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/src>
+    target_include_directories(fist_${layer} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     # -Wno-psabi: the AVX kernels pass 32-byte vectors between inline helpers; no ABI boundary is crossed.
     target_compile_options(fist_${layer} PRIVATE -Wall -Wextra -Wno-psabi)
@@ -121,7 +121,7 @@ function(fist_layer layer)
     fist_torch_pch(fist_${layer})
   else()
     add_library(fist_${layer} INTERFACE)
-    target_include_directories(fist_${layer} INTERFACE $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/src>
+    target_include_directories(fist_${layer} INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
                                                        $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(fist_${layer} INTERFACE ${L_DEPS})
   endif()
@@ -130,10 +130,10 @@ endfunction()
 # The JSON parser is header-only: built against here, never a link dependency of what is installed.
 fist_layer(common DEPS $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 # The source's version, regenerated at every build (a commit changes it without reconfiguring).
-set(FIST_SOURCE_VERSION_FILE ${CMAKE_BINARY_DIR}/generated/source_version.cpp)
+set(FIST_SOURCE_VERSION_FILE ${PROJECT_BINARY_DIR}/generated/source_version.cpp)
 add_custom_target(fist_source_version
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DRELEASE=${PROJECT_VERSION}
-          -DOUT=${FIST_SOURCE_VERSION_FILE} -P ${CMAKE_SOURCE_DIR}/cmake/source_version.cmake
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DRELEASE=${PROJECT_VERSION}
+          -DOUT=${FIST_SOURCE_VERSION_FILE} -P ${PROJECT_SOURCE_DIR}/cmake/source_version.cmake
   BYPRODUCTS ${FIST_SOURCE_VERSION_FILE}
   COMMENT "Recording the source version")
 target_sources(fist_common PRIVATE ${FIST_SOURCE_VERSION_FILE})
@@ -143,7 +143,7 @@ target_compile_definitions(fist_common PRIVATE FIST_BUILD_TYPE="${CMAKE_BUILD_TY
 target_link_libraries(fist_common PUBLIC ${CMAKE_DL_LIBS})
 fist_layer(runtime DEPS fist_common)
 # The runtime's public header (include/fist/runtime.h): the API a control loop builds against.
-target_include_directories(fist_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>)
+target_include_directories(fist_runtime PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_compile_definitions(fist_runtime PRIVATE FIST_RELEASE_VERSION="${PROJECT_VERSION}")
 fist_layer(data DEPS fist_common hdf5::hdf5)
 fist_layer(envs DEPS fist_common mujoco::mujoco PkgConfig::OSMESA)
@@ -155,7 +155,7 @@ fist_layer(experiments DEPS fist_evaluation)
 fist_layer(tasks DEPS fist_experiments mujoco::mujoco PkgConfig::CAIRO PkgConfig::OSMESA)
 fist_layer(cli DEPS fist_tasks)
 # The Python module is the layer above the command line (its sources are built as the module).
-set(FIST_PYTHON_DIR ${CMAKE_SOURCE_DIR}/src/fist/python)
+set(FIST_PYTHON_DIR ${PROJECT_SOURCE_DIR}/src/fist/python)
 
 add_executable(fist src/fist/cli/main.cpp)
 target_link_libraries(fist PRIVATE fist_cli)
@@ -166,7 +166,7 @@ if(FIST_BUILD_TESTS)
   file(GLOB_RECURSE FIST_TEST_SOURCES CONFIGURE_DEPENDS src/fist/*_test.cpp)
   add_executable(fist_tests ${FIST_TEST_SOURCES})
   target_link_libraries(fist_tests PRIVATE fist_cli GTest::gtest GTest::gtest_main)
-  target_compile_definitions(fist_tests PRIVATE FIST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_compile_definitions(fist_tests PRIVATE FIST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # Tests that use torch share the library's precompiled torch header.
   fist_torch_pch(fist_tests)
   include(GoogleTest)
@@ -194,15 +194,15 @@ if(FIST_BUILD_PYTHON)
   pybind11_add_module(fist_python MODULE NO_EXTRAS ${FIST_PYTHON_SOURCES})
   # The package build/python/fist/: the compiled module (_fist) and the Python files beside it
   # (src/fist/python/package/), copied at every build.
-  set_target_properties(fist_python PROPERTIES OUTPUT_NAME _fist LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/fist)
+  set_target_properties(fist_python PROPERTIES OUTPUT_NAME _fist LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/fist)
   file(GLOB FIST_PYTHON_PACKAGE_FILES CONFIGURE_DEPENDS src/fist/python/package/*.py)
   set(FIST_PYTHON_PACKAGE_COPIES "")
   foreach(py ${FIST_PYTHON_PACKAGE_FILES})
     get_filename_component(name ${py} NAME)
-    add_custom_command(OUTPUT ${CMAKE_BINARY_DIR}/python/fist/${name}
-                       COMMAND ${CMAKE_COMMAND} -E copy ${py} ${CMAKE_BINARY_DIR}/python/fist/${name}
+    add_custom_command(OUTPUT ${PROJECT_BINARY_DIR}/python/fist/${name}
+                       COMMAND ${CMAKE_COMMAND} -E copy ${py} ${PROJECT_BINARY_DIR}/python/fist/${name}
                        DEPENDS ${py} COMMENT "Copying ${name} into the Python package")
-    list(APPEND FIST_PYTHON_PACKAGE_COPIES ${CMAKE_BINARY_DIR}/python/fist/${name})
+    list(APPEND FIST_PYTHON_PACKAGE_COPIES ${PROJECT_BINARY_DIR}/python/fist/${name})
   endforeach()
   add_custom_target(fist_python_package ALL DEPENDS ${FIST_PYTHON_PACKAGE_COPIES})
   add_dependencies(fist_python fist_python_package)
@@ -216,16 +216,16 @@ if(FIST_BUILD_PYTHON)
     # Training in processes: data-parallel runs of several `fist` processes on loopback, and
     # checkpoints under a full disk.
     add_test(NAME training_processes
-             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/training)
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/src/fist/training)
     # `fist reproduce --jobs`, seeds in worker processes.
     add_test(NAME reproduce_jobs
-             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/src/fist/experiments)
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/src/fist/experiments)
     # Installed into a temporary prefix and built against as an outside project would (the examples).
-    add_test(NAME install_and_examples COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check-install.sh ${CMAKE_BINARY_DIR})
+    add_test(NAME install_and_examples COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-install.sh ${PROJECT_BINARY_DIR})
     set_tests_properties(install_and_examples PROPERTIES TIMEOUT 600 COST 900)
     # COST: the longest tests start first, so that they do not finish a parallel run alone.
     set_tests_properties(python_module training_processes reproduce_jobs PROPERTIES TIMEOUT 600 COST 1000
-      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;FIST_EXECUTABLE=$<TARGET_FILE:fist>;FIST_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;FIST_EXECUTABLE=$<TARGET_FILE:fist>;FIST_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endif()
 endif()
 
@@ -238,6 +238,9 @@ include(CMakePackageConfigHelpers)
 add_library(fist_library INTERFACE)
 target_link_libraries(fist_library INTERFACE fist_cli $<INSTALL_INTERFACE:nlohmann_json::nlohmann_json>)
 set_target_properties(fist_library PROPERTIES EXPORT_NAME fist)
+# The same names for a project that takes fist in with add_subdirectory instead of find_package.
+add_library(fist::runtime ALIAS fist_runtime)
+add_library(fist::fist ALIAS fist_library)
 set(FIST_FULL_LAYERS data envs models training agents evaluation experiments tasks cli)
 foreach(layer common runtime ${FIST_FULL_LAYERS})
   set_target_properties(fist_${layer} PROPERTIES EXPORT_NAME ${layer})
@@ -253,12 +256,12 @@ install(DIRECTORY src/fist DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
         FILES_MATCHING PATTERN "*.h" PATTERN "*test_support.h" EXCLUDE PATTERN "python" EXCLUDE)
 install(FILES include/fist/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/fist)
 install(FILES LICENSE CHANGELOG.md README.md docs/cpp.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
-configure_package_config_file(cmake/fistConfig.cmake.in ${CMAKE_BINARY_DIR}/fistConfig.cmake
+configure_package_config_file(cmake/fistConfig.cmake.in ${PROJECT_BINARY_DIR}/fistConfig.cmake
                               INSTALL_DESTINATION ${FIST_CMAKE_DIR})
 # 0.x: a new minor release may change the API.
-write_basic_package_version_file(${CMAKE_BINARY_DIR}/fistConfigVersion.cmake VERSION ${PROJECT_VERSION}
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/fistConfigVersion.cmake VERSION ${PROJECT_VERSION}
                                  COMPATIBILITY SameMinorVersion)
-install(FILES ${CMAKE_BINARY_DIR}/fistConfig.cmake ${CMAKE_BINARY_DIR}/fistConfigVersion.cmake
+install(FILES ${PROJECT_BINARY_DIR}/fistConfig.cmake ${PROJECT_BINARY_DIR}/fistConfigVersion.cmake
         DESTINATION ${FIST_CMAKE_DIR})
 if(FIST_BUILD_PYTHON)
   # Where Debian's python3 looks under /usr/local (and /usr); under another prefix, add this folder

@@ -5,6 +5,8 @@
 # bundle with control_loop (fist::runtime), replays `fist evaluate`'s recorded episodes through the
 # bundle the same way (every action equal to the bit, sampled z and mean z), and checks that
 # control_loop links no libtorch, c10, MuJoCo or HDF5, and that the installed Python module runs.
+# It also takes the checkout into a parent project with add_subdirectory and runs the control loop
+# built there.
 # Usage: scripts/check-install.sh [BUILD_DIR]   (ctest runs it as the test install_and_examples)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -24,6 +26,22 @@ if ldd "$work/control_loop/control_loop" | grep -Ei 'torch|c10|mujoco|hdf5'; the
   echo "check-install: control_loop links the libraries above; fist::runtime must not" >&2
   exit 1
 fi
+# The checkout taken in with add_subdirectory instead (the runtime's targets only built).
+mkdir -p "$work/parent"
+cat > "$work/parent/CMakeLists.txt" <<CMAKE
+cmake_minimum_required(VERSION 3.20)
+project(parent LANGUAGES C CXX)
+set(FIST_BUILD_TESTS OFF CACHE BOOL "" FORCE)
+set(FIST_BUILD_BENCHMARKS OFF CACHE BOOL "" FORCE)
+set(FIST_BUILD_PYTHON OFF CACHE BOOL "" FORCE)
+add_subdirectory("$root" fist)
+add_executable(control_loop "$root/examples/cpp/control_loop/control_loop.cpp")
+target_link_libraries(control_loop PRIVATE fist::runtime)
+CMAKE
+{ cmake -S "$work/parent" -B "$work/parent/build" && cmake --build "$work/parent/build" --target control_loop -j "${FIST_JOBS:-$(nproc)}"; } \
+  >"$work/parent.log" 2>&1 || { cat "$work/parent.log"; exit 1; }
+echo "add_subdirectory of the checkout:"
+"$work/parent/build/control_loop" "$work/out/policy.safetensors" "$work/out/episodes.csv"
 "$prefix/bin/fist" --version | head -1
 python=${PYTHON:-/usr/bin/python3}
 site=$("$python" -c 'import sys; print(f"lib/python{sys.version_info[0]}.{sys.version_info[1]}/dist-packages")')
