@@ -80,11 +80,7 @@ def test_antmaze_steps():
 
 
 def test_the_kitchen_steps():
-    if not os.environ.get("FIST_KITCHEN_MODEL_DIR"):
-        why = "the D4RL kitchen model was not found: set FIST_KITCHEN_MODEL_DIR to a folder in D4RL's d4rl/kitchen/ layout"
-        if os.environ.get("CI") in ("true", "1"):
-            pytest.fail(why + " (CI=true does not let Kitchen tests skip)")
-        pytest.skip(why)
+    kitchen_model_or_skip()
     env = fist.make_env("kitchen")
     obs, _ = env.reset(seed=0)
     assert obs.shape == (60,) and env.action_size == 9 and env.reward_metric == "subtasks"

@@ -150,10 +150,10 @@ void AntMaze::observation(double* out) const {
   std::copy(data_->qvel, data_->qvel + kQvel, out + kQpos);
 }
 
-// Following the ant from behind and above: the whole maze is too large to show the ant at a
-// frame's size.
 double AntMaze::step_seconds() const { return kFrameSkip * model_->model()->opt.timestep; }
 
+// Following the ant from behind and above: the whole maze is too large to show the ant at a
+// frame's size.
 bool AntMaze::render(int width, int height, uint8_t* rgb) {
   RenderCamera camera;
   camera.lookat[0] = data_->qpos[0];

@@ -229,19 +229,21 @@ size_t Kitchen::state_size() const {
   return static_cast<size_t>(kQpos + kQvel + model_->model()->na + kRobotDofs + kQvel + kQpos + 10);
 }
 
-// Beside and above the robot, looking at the stove, the cabinets and the microwave (as the
-// Kitchen's frame pictures, kitchen_render.cpp).
 double Kitchen::step_seconds() const { return kSubsteps * model_->model()->opt.timestep; }
 
+RenderCamera Kitchen::camera() {
+  RenderCamera c;
+  c.lookat[0] = -0.3;
+  c.lookat[1] = 0.5;
+  c.lookat[2] = 2.1;
+  c.distance = 2.2;
+  c.azimuth = 70;
+  c.elevation = -25;
+  return c;
+}
+
 bool Kitchen::render(int width, int height, uint8_t* rgb) {
-  RenderCamera camera;
-  camera.lookat[0] = -0.3;
-  camera.lookat[1] = 0.5;
-  camera.lookat[2] = 2.1;
-  camera.distance = 2.2;
-  camera.azimuth = 70;
-  camera.elevation = -25;
-  render_frame(renderer_, model_->model(), data_, camera, width, height, rgb);
+  render_frame(renderer_, model_->model(), data_, camera(), width, height, rgb);
   return true;
 }
 

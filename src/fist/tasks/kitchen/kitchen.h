@@ -68,6 +68,9 @@ class Kitchen final : public Environment {
   static constexpr int kQpos = KitchenModel::kQpos, kQvel = KitchenModel::kQvel;
   static constexpr int kObservationSize = 2 * kQpos;  // noisy qpos (30), goal block (30)
   static constexpr int kSubsteps = 40;                // mj_steps per control step (12.5 Hz)
+  // The camera render() and the frame pictures (kitchen_render.h) look through: beside and above
+  // the robot, at the stove, the cabinets and the microwave.
+  static RenderCamera camera();
   static constexpr double kActionScale = 2.0;         // velocity = 2 a
   // Observed qpos = qpos + kNoiseRatio x the config's pos_noise_amp x U(-1, 1), element by element
   // as D4RL applies it: +-0.01 on the robot; on the objects +-5e-5 (knobs and burners 11-16),

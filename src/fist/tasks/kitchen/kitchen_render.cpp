@@ -36,14 +36,12 @@ void render_kitchen_frames_png(const std::shared_ptr<const KitchenModel>& model,
   mjv_makeScene(m, &scene, 2000);
   mjr_makeContext(m, &gl, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &gl);
-  // Beside and above the robot, looking at the stove, the cabinets and the microwave.
+  const RenderCamera view = Kitchen::camera();
   camera.type = mjCAMERA_FREE;
-  camera.lookat[0] = -0.3;
-  camera.lookat[1] = 0.5;
-  camera.lookat[2] = 2.1;
-  camera.distance = 2.2;
-  camera.azimuth = 70;
-  camera.elevation = -25;
+  for (int k = 0; k < 3; ++k) camera.lookat[k] = view.lookat[k];
+  camera.distance = view.distance;
+  camera.azimuth = view.azimuth;
+  camera.elevation = view.elevation;
 
   const double caption_h = 24, title_h = o.title.empty() ? 0 : 30;
   const int width = w * static_cast<int>(frames.size()), height = h + static_cast<int>(caption_h + title_h);

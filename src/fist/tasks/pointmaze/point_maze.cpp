@@ -116,9 +116,9 @@ double PointMaze::distance_to_target() const {
 
 bool PointMaze::success() const { return distance_to_target() <= kSuccessRadius; }
 
-// Top-down over the whole maze (walls stand at (row + 1, col + 1)).
 double PointMaze::step_seconds() const { return model_->model()->opt.timestep; }
 
+// Top-down over the whole maze (walls stand at (row + 1, col + 1)).
 bool PointMaze::render(int width, int height, uint8_t* rgb) {
   const MazeLayout& maze = layout();
   RenderCamera camera;
