@@ -15,7 +15,8 @@ void add_policy_options(Args& args) {
       .option("horizon", "", "look-ahead H along the demo (default: the H the skill model was trained on)", "N")
       .option("reselect", "1", "env steps between skill re-selections (k)")
       .flag("mean-z", "use the inverse model's mean instead of sampling z")
-      .flag("half-weights", "store the networks' weights in half precision (the control loop's fast path)");
+      .flag("half-weights", "store the networks' weights in half precision: half the bytes a step reads (faster on AVX2 "
+            "CPUs; on AVX-512 ones float32's wider kernel is faster)");
 }
 
 void add_plan_options(Args& args) {
