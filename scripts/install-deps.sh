@@ -16,6 +16,7 @@ packages=(
   libgloo-dev           # the headers of libtorch's Gloo process group (data-parallel training)
   python3-dev pybind11-dev python3-numpy  # the Python module
   python3-pytest python3-torch            # its tests (PyTorch reads our model files)
+  python3-h5py          # the tests write Minari folders as Minari's own storage code does
 )
 
 missing=()

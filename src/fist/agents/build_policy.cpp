@@ -74,6 +74,12 @@ PolicyBundle policy_bundle(const PolicySpec& spec, const PolicyInputs& in) {
   if (!distance_path.empty()) sources["distance_model"] = source_file(distance_path);
   if (!spec.demos.empty()) sources["demos"] = source_file(spec.demos);
   b.provenance["sources"] = sources.dump();
+  // The order a dictionary observation is flattened in, which a caller must feed it in.
+  if (!demos->observation_keys.empty()) {
+    nlohmann::ordered_json keys = nlohmann::ordered_json::array();
+    for (const auto& part : demos->observation_keys) keys.push_back({part.key, part.columns});
+    b.provenance["observation_keys"] = keys.dump();
+  }
   return b;
 }
 

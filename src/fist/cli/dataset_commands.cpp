@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/cli/args.h"
+#include "fist/cli/dataset_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/common/error.h"
 #include "fist/data/dataset_summary.h"
@@ -78,6 +79,7 @@ int dataset_info_command(const Argv& argv) {
       .flag("json", "print a JSON object instead of text")
       .flag("no-infos", "do not load infos/* (faster; needed when infos hold non-numeric data)")
       .flag("kitchen-episodes", "Kitchen files: list every episode's completed sub-tasks (a count per order otherwise)");
+  add_observation_keys_option(args);
   if (!args.parse(argv)) return 0;
 
   const double jump = args.number("split-jumps");
@@ -85,9 +87,7 @@ int dataset_info_command(const Argv& argv) {
     throw UsageError("option '--split-jumps' expects a distance >= 0, got '" + args.str("split-jumps") + "'");
 
   const std::string path = args.str("FILE");
-  ReadOptions read_options;
-  read_options.load_infos = !args.is_set("no-infos");
-  const Dataset data = read_dataset(path, read_options);
+  const Dataset data = read_dataset(path, read_options(args, !args.is_set("no-infos")));
 
   EpisodeSplitOptions split;
   split.position_jump = jump;

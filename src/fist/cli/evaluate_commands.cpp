@@ -13,6 +13,7 @@
 
 #include "fist/agents/build_policy.h"
 #include "fist/cli/args.h"
+#include "fist/cli/dataset_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/cli/policy_flags.h"
 #include "fist/common/atomic_file.h"
@@ -61,6 +62,8 @@ std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
   for (const auto& o : task.scene_options()) args.option(o.name, "", o.help);
   add_policy_options(args);
   add_plan_options(args);
+  add_observation_keys_option(args);
+  add_format_option(args, "trajectories", "trajectories-format");
   // A number of starts is drawn by the first protocol that draws them; the default is the task's
   // main protocol.
   const std::vector<EvaluationProtocol> all_protocols = task.protocols();
@@ -82,7 +85,7 @@ std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
       .option("max-steps", std::to_string(paper.max_steps), "episode cap")
       .option("env-threads", "", "threads that step the episodes' environments (default: the task's choice)")
       .option("seed", "0", "seed of the start states and of the policy's sampling")
-      .option("trajectories", "", "also write the episodes (observations and actions) to this HDF5 file in D4RL's layout")
+      .option("trajectories", "", "also write the episodes (observations, actions, each episode's final observation) to this file (or Minari folder: --trajectories-format)")
       .option("plan-trace", "", "with --plan-data: write every step's choice (plan or demos, target, cost to the goal) to "
               "this CSV file")
       .option("plan-graph-csv", "", "with --plan-data: write the plan graph's nodes (first two coordinates, cost to the "
@@ -118,7 +121,7 @@ std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
   if (demos_path.empty()) demos_path = spec.demos;
   if (demos_path.empty()) throw UsageError("give --demos FILE (or a --policy that names its demos)");
   spec.demos = demos_path;
-  const Dataset demos = read_dataset(demos_path);
+  const Dataset demos = read_dataset(demos_path, read_options(args));
   // One environment of the scene, that every model and data file is checked against before the
   // first step (a model of another task would read and write past the arrays it is handed).
   const std::unique_ptr<Environment> probe = scene.environment();
@@ -184,7 +187,11 @@ std::optional<std::string> evaluate(const Task& task, const Argv& argv) {
   const Rollouts ev = run_rollouts(scene.environment, scene.scorer, metrics, *policy, starts, rc, &progress);
   progress.finish();
   write_rollouts(ev, metrics, dir + "/eval.json", dir + "/eval.csv");
-  if (!args.str("trajectories").empty()) write_d4rl(args.str("trajectories"), rollouts_dataset(ev));
+  if (!args.str("trajectories").empty()) {
+    std::vector<double> low(static_cast<size_t>(probe->action_size())), high(low.size());
+    probe->action_range(low.data(), high.data());
+    write_dataset(args.str("trajectories"), rollouts_dataset(ev), write_options(args, low, high, "trajectories-format"));
+  }
   // The picture names the scene: the variant, or the scene options that replace parts of it.
   std::string where = scene_options.empty() ? variant : std::string();
   for (const auto& [name, value] : scene_options)

@@ -5,6 +5,7 @@
 
 #include "fist/agents/build_policy.h"
 #include "fist/cli/args.h"
+#include "fist/cli/dataset_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/cli/policy_flags.h"
 #include "fist/common/atomic_file.h"
@@ -25,6 +26,7 @@ int export_policy_command(const Argv& argv) {
               "evaluate); the policy flags given beside it override its settings", "FILE")
       .option("demos", "", "the demonstrations (HDF5) the look-up pools (default: --policy's)", "FILE");
   add_policy_options(args);
+  add_observation_keys_option(args);
   if (!args.parse(argv)) return 0;
   const std::string spec_source = args.str("policy");
   if (spec_source.empty() && args.str("skills").empty()) throw UsageError("give --skills MODEL or --policy SPEC.json");
@@ -36,7 +38,7 @@ int export_policy_command(const Argv& argv) {
   const std::string out = args.str("out");
   const std::filesystem::path parent = std::filesystem::path(out).parent_path();
   check_writable_directory(parent.empty() ? "." : parent.string(), "--out");
-  const Dataset demos = read_dataset(spec.demos);
+  const Dataset demos = read_dataset(spec.demos, read_options(args));
   PolicyInputs in;
   in.demos = &demos;
   in.name_of = [&](const std::string& key) { return spec_source.empty() ? flag_of(key) : spec_source + ": " + key; };

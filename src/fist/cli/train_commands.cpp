@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/cli/args.h"
+#include "fist/cli/dataset_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
@@ -20,12 +21,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Dataset load_data(const std::string& path, double split_jumps) {
-  ReadOptions options;
-  options.load_infos = false;
-  Dataset data = read_dataset(path, options);
+Dataset load_data(const std::string& path, double split_jumps, const Args& args) {
+  Dataset data = read_dataset(path, read_options(args, /*load_infos=*/false));
   if (split_jumps > 0) {
-    // Mark an episode end wherever consecutive positions jump, so the trainers' split sees it.
+    // Mark an episode end wherever consecutive positions jump, so the trainers' split sees it
+    // (the final observations, one per episode before, no longer match; training needs none).
+    data.final_observations = Array2D();
     EpisodeSplitOptions split;
     split.position_jump = split_jumps;
     for (const auto& e : split_episodes(data, split))
@@ -69,6 +70,7 @@ void declare_skill_options(Args& args) {
       .option("log-every", "", "steps between log.jsonl lines (default 50)")
       .option("split-jumps", "0", "also end episodes where consecutive positions jump by more than this")
       .flag("quiet", "no progress line");
+  add_observation_keys_option(args);
 }
 
 void apply_skill_flags(const Args& args, SkillTrainingConfig& c) {
@@ -164,7 +166,7 @@ int train_skills_command(const Argv& argv) {
   if (args.is_set("no-inverse")) c.model.with_inverse = false;
   c.validate();
 
-  const Dataset data = load_data(args.str("data"), args.number("split-jumps"));
+  const Dataset data = load_data(args.str("data"), args.number("split-jumps"), args);
   const auto result = train_skills(data, c, args.str("out"));
   report("train skills", result, c.batch_size);
   return 0;
@@ -194,6 +196,7 @@ int train_distance_command(const Argv& argv) {
       .option("log-every", "", "steps between log.jsonl lines (default 50)")
       .option("split-jumps", "0", "also end episodes where consecutive positions jump by more than this")
       .flag("quiet", "no progress line");
+  add_observation_keys_option(args);
   if (!args.parse(argv)) return 0;
 
   DistanceTrainingConfig c;
@@ -217,9 +220,9 @@ int train_distance_command(const Argv& argv) {
   c.validate();
 
   const double jumps = args.number("split-jumps");
-  const Dataset data = load_data(args.str("data"), jumps);
+  const Dataset data = load_data(args.str("data"), jumps, args);
   Dataset demos;
-  if (!args.str("demos").empty()) demos = load_data(args.str("demos"), jumps);
+  if (!args.str("demos").empty()) demos = load_data(args.str("demos"), jumps, args);
   const auto result = train_distance(data, args.str("demos").empty() ? nullptr : &demos, c, args.str("out"),
                                      args.str("from"));
   report("train distance", result, c.batch_size);
@@ -265,7 +268,7 @@ int finetune_command(const Argv& argv) {
   if (args.given("params")) c.finetune = args.str("params");
   c.validate();
 
-  const Dataset demos = load_data(args.str("demos"), args.number("split-jumps"));
+  const Dataset demos = load_data(args.str("demos"), args.number("split-jumps"), args);
   const auto result = train_skills(demos, c, args.str("out"), from);
   report("finetune", result, c.batch_size);
   return 0;

@@ -1,5 +1,6 @@
 #include "fist/data/dataset.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "fist/common/error.h"
@@ -55,11 +56,39 @@ void Dataset::validate(const std::string& source) const {
     if (terminals[i] > 1) throw Error(source + ": key 'terminals' must be 0 or 1, row " + std::to_string(i));
   for (size_t i = 0; i < timeouts.size(); ++i)
     if (timeouts[i] > 1) throw Error(source + ": key 'timeouts' must be 0 or 1, row " + std::to_string(i));
+  if (!observation_keys.empty()) {
+    int64_t columns = 0;
+    std::string keys;
+    for (const auto& part : observation_keys) {
+      columns += part.columns;
+      keys += (keys.empty() ? "" : ", ") + part.key + " (" + std::to_string(part.columns) + ")";
+    }
+    if (columns != observations.cols)
+      throw Error(source + ": the observation keys " + keys + " fill " + std::to_string(columns) +
+                  " columns but 'observations' has " + std::to_string(observations.cols));
+  }
+  if (final_observations.rows > 0) {
+    const auto episodes = static_cast<int64_t>(split_episodes(*this).size());
+    if (final_observations.rows != episodes || final_observations.cols != observations.cols)
+      throw Error(source + ": 'final_observations' is " + std::to_string(final_observations.rows) + " x " +
+                  std::to_string(final_observations.cols) + "; expected one row per episode, " +
+                  std::to_string(episodes) + " x " + std::to_string(observations.cols));
+    check_finite(source, "final_observations", final_observations);
+  }
 }
 
 bool Dataset::operator==(const Dataset& o) const {
   return observations == o.observations && actions == o.actions && rewards == o.rewards &&
          terminals == o.terminals && timeouts == o.timeouts && infos == o.infos && precision == o.precision;
+}
+
+void add_final_observation(Dataset& data, const double* observation) {
+  Array2D& f = data.final_observations;
+  if (f.rows == 0) f = Array2D(0, data.observation_dim());
+  for (int64_t k = 0; k < f.cols; ++k)
+    f.values.push_back(data.precision == Precision::Float32 ? static_cast<double>(static_cast<float>(observation[k]))
+                                                            : observation[k]);
+  ++f.rows;
 }
 
 std::vector<Episode> split_episodes(const Dataset& data, const EpisodeSplitOptions& options) {
@@ -108,6 +137,23 @@ Dataset select_episodes(const Dataset& data, const std::vector<Episode>& episode
     out.timeouts.insert(out.timeouts.end(), data.timeouts.begin() + e.begin, data.timeouts.begin() + e.end);
     if (e.length() > 0 && !out.terminals.back()) out.timeouts.back() = 1;
   }
+  out.observation_keys = data.observation_keys;
+  out.dataset_id = data.dataset_id;
+  if (data.final_observations.rows > 0) {
+    // An episode that ends where one of the data's ends has its recorded final observation; one
+    // cut short continues in the data's next row.
+    std::vector<int64_t> ends;
+    for (const Episode& e : split_episodes(data)) ends.push_back(e.end);
+    out.final_observations = Array2D(0, data.observation_dim());
+    for (const auto& e : episodes) {
+      if (e.length() == 0) continue;
+      const auto it = std::lower_bound(ends.begin(), ends.end(), e.end);
+      const double* row = it != ends.end() && *it == e.end ? data.final_observations.row(it - ends.begin())
+                                                           : data.observations.row(e.end);
+      out.final_observations.values.insert(out.final_observations.values.end(), row, row + data.observation_dim());
+      ++out.final_observations.rows;
+    }
+  }
   return out;
 }
 
@@ -137,7 +183,20 @@ Dataset concatenate(const std::vector<Dataset>& parts) {
     out.rewards.insert(out.rewards.end(), part.rewards.begin(), part.rewards.end());
     out.terminals.insert(out.terminals.end(), part.terminals.begin(), part.terminals.end());
     out.timeouts.insert(out.timeouts.end(), part.timeouts.begin(), part.timeouts.end());
+    if (part.observation_keys != first.observation_keys)
+      throw Error("cannot concatenate datasets whose observations come from different keys");
   }
+  out.observation_keys = first.observation_keys;
+  const bool all_final = std::all_of(parts.begin(), parts.end(), [](const Dataset& p) {
+    return p.final_observations.rows > 0 || p.size() == 0;
+  });
+  if (all_final) {
+    out.final_observations = Array2D(0, first.observation_dim());
+    for (const auto& part : parts)
+      if (part.final_observations.rows > 0) append(out.final_observations, part.final_observations, "final_observations");
+  }
+  const bool same_id = std::all_of(parts.begin(), parts.end(), [&](const Dataset& p) { return p.dataset_id == first.dataset_id; });
+  if (same_id) out.dataset_id = first.dataset_id;
   return out;
 }
 

@@ -29,6 +29,14 @@ struct Array2D {
   bool operator==(const Array2D& o) const { return rows == o.rows && cols == o.cols && values == o.values; }
 };
 
+// One source of observation columns: a key of a dictionary observation (Minari's "observation",
+// "achieved_goal", nested ones as "desired_goal/kettle") and how many columns it fills.
+struct ObservationPart {
+  std::string key;
+  int64_t columns = 0;
+  bool operator==(const ObservationPart& o) const { return key == o.key && columns == o.columns; }
+};
+
 struct Dataset {
   Array2D observations;  // N x S
   Array2D actions;       // N x A
@@ -37,6 +45,15 @@ struct Dataset {
   std::vector<uint8_t> timeouts;   // N, 0 or 1
   std::map<std::string, Array2D> infos;  // infos/<name>, N rows each (e.g. goal, qpos, qvel)
   Precision precision = Precision::Float32;
+
+  // Minari extras (docs/data.md). Empty when the file does not hold them (D4RL files).
+  // The keys a dictionary observation was flattened from, in column order (their widths add up to S).
+  std::vector<ObservationPart> observation_keys;
+  // The observation after each episode's last action, one row per episode as split_episodes(*this)
+  // lists them: Minari stores it, and writing the Minari layout needs it.
+  Array2D final_observations;
+  // Minari's dataset_id, from metadata.json.
+  std::string dataset_id;
 
   int64_t size() const { return observations.rows; }
   int64_t observation_dim() const { return observations.cols; }
@@ -47,8 +64,13 @@ struct Dataset {
   // Throws fist::Error naming `source` and the key at fault when the arrays disagree in length,
   // flags are not 0/1, or a value is NaN/Inf.
   void validate(const std::string& source) const;
+  // Compares the rows and precision; the Minari extras above are compared on their own.
   bool operator==(const Dataset& o) const;
 };
+
+// Appends one episode's final observation (observation_dim values), rounded to the dataset's
+// precision as its rows are.
+void add_final_observation(Dataset& data, const double* observation);
 
 // Half-open row range [begin, end) of one episode.
 struct Episode {

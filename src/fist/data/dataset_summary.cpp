@@ -103,7 +103,12 @@ std::string describe_dataset(const std::string& path, const Dataset& data, const
   std::string out;
   out += "file:         " + path + "\n";
   out += "rows:         " + std::to_string(data.size()) + " (stored as " + precision_name(data.precision) + ")\n";
-  out += "observations: " + std::to_string(data.observation_dim()) + " dimensions\n";
+  if (!data.dataset_id.empty()) out += "dataset id:   " + data.dataset_id + "\n";
+  out += "observations: " + std::to_string(data.observation_dim()) + " dimensions";
+  for (size_t k = 0; k < data.observation_keys.size(); ++k)
+    out += (k ? ", " : " from keys ") + data.observation_keys[k].key + " (" +
+           std::to_string(data.observation_keys[k].columns) + ")";
+  out += "\n";
   out += "actions:      " + std::to_string(data.action_dim()) + " dimensions\n";
   out += "flags:        " + std::to_string(count_set(data.terminals)) + " terminals, " +
          std::to_string(count_set(data.timeouts)) + " timeouts set\n";
@@ -135,6 +140,13 @@ nlohmann::json dataset_summary_json(const std::string& path, const Dataset& data
   j["observation_dim"] = data.observation_dim();
   j["action_dim"] = data.action_dim();
   j["precision"] = precision_name(data.precision);
+  if (!data.dataset_id.empty()) j["dataset_id"] = data.dataset_id;
+  if (!data.observation_keys.empty()) {
+    nlohmann::json keys = nlohmann::json::array();
+    for (const auto& part : data.observation_keys) keys.push_back({{"key", part.key}, {"columns", part.columns}});
+    j["observation_keys"] = keys;
+  }
+  j["final_observations"] = data.final_observations.rows > 0;
   j["terminals"] = count_set(data.terminals);
   j["timeouts"] = count_set(data.timeouts);
   j["episodes"] = {{"count", episodes.size()}, {"length", stats_json(episode_length_stats(episodes))}};

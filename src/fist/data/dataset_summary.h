@@ -15,7 +15,7 @@ namespace fist {
 std::string describe_dataset(const std::string& path, const Dataset& data, const std::vector<Episode>& episodes);
 
 // The same facts as a JSON object (keys: path, rows, observation_dim, action_dim, precision,
-// terminals, timeouts, episodes{count, length{min, mean, max}}, rewards{min, mean, max, sum},
+// dataset_id and observation_keys[{key, columns}] when known, final_observations (bool), terminals, timeouts, episodes{count, length{min, mean, max}}, rewards{min, mean, max, sum},
 // observations[]/actions[] of {min, mean, max} per dimension, infos{name: columns}).
 nlohmann::json dataset_summary_json(const std::string& path, const Dataset& data, const std::vector<Episode>& episodes);
 

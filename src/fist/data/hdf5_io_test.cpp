@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 
+#include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 #include "fist/common/rng.h"
 #include "fist/common/test_support.h"
@@ -446,6 +447,10 @@ TEST(Hdf5Minari, FlattensEpisodesInIdOrder) {
   EXPECT_EQ(d.infos.at("success").rows, 7);
   EXPECT_EQ(d.infos.at("success").values, std::vector<double>(7, 0.0));  // the final info is dropped too
   EXPECT_EQ(d.infos.at("extra/per_step").values, (std::vector<double>{2, 2, 2, 7, 7, 10, 10}));
+  // The final observations, one per episode: (10 * id + T, -T).
+  ASSERT_EQ(d.final_observations.rows, 3);
+  EXPECT_EQ(d.final_observations.values, (std::vector<double>{23, -3, 72, -2, 102, -2}));
+  EXPECT_TRUE(d.observation_keys.empty());
 
   const std::vector<Episode> episodes = split_episodes(d);
   ASSERT_EQ(episodes.size(), 3u);
@@ -470,20 +475,235 @@ TEST(Hdf5Minari, AcceptsTheDatasetDirectory) {
   expect_error([&] { read_dataset(dir.path().string()); }, {dir.path().string(), "directory"});
 }
 
-TEST(Hdf5Minari, RejectsDictObservations) {
+// A goal-conditioned episode as Minari's storage writes one (a group per dictionary key), with
+// `steps` steps: observation row t is (t, 10 + t, 20 + t, 30 + t), achieved_goal (t, -t),
+// desired_goal (5, 6); desired_goal holds nested keys when `nested_goal`.
+void write_dict_episode(FixtureWriter& w, int id, int steps, bool nested_goal = false) {
+  const std::string g = "episode_" + std::to_string(id) + "/";
+  const auto t = static_cast<hsize_t>(steps);
+  std::vector<double> observation, achieved, desired;
+  for (int i = 0; i <= steps; ++i) {
+    for (int k = 0; k < 4; ++k) observation.push_back(10.0 * k + i + 100.0 * id);
+    achieved.insert(achieved.end(), {double(i), double(-i)});
+    desired.insert(desired.end(), {5.0, 6.0});
+  }
+  w.float64(g + "observations/observation", {t + 1, 4}, observation);
+  w.float64(g + "observations/achieved_goal", {t + 1, 2}, achieved);
+  if (nested_goal) {
+    w.float64(g + "observations/desired_goal/kettle", {t + 1, 2}, desired);
+    w.float64(g + "observations/desired_goal/burner", {t + 1}, std::vector<double>(t + 1, 7.0));
+  } else {
+    w.float64(g + "observations/desired_goal", {t + 1, 2}, desired);
+  }
+  w.float32(g + "actions", {t, 2}, std::vector<double>(2 * t, 0.5));
+  w.float64(g + "rewards", {t}, std::vector<double>(t, 0.0));
+  std::vector<int8_t> truncations(t, 0);
+  truncations.back() = 1;
+  w.boolean(g + "terminations", {t}, std::vector<int8_t>(t, 0));
+  w.boolean(g + "truncations", {t}, truncations);
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
+
+TEST(Hdf5Minari, DictObservationsFlattenInTheDefaultOrder) {
   TempDir dir;
-  const std::string path = dir.file("dict.hdf5");
+  const std::string path = dir.file("main_data.hdf5");
   {
     FixtureWriter w(path);
-    w.float32("episode_0/observations/achieved_goal", {3, 2}, {0, 0, 1, 1, 2, 2});
-    w.float32("episode_0/observations/observation", {3, 4}, std::vector<double>(12, 0.0));
-    w.float32("episode_0/actions", {2, 2}, {0, 0, 0, 0});
-    w.float32("episode_0/rewards", {2}, {0, 0});
-    w.boolean("episode_0/terminations", {2}, {0, 0});
-    w.boolean("episode_0/truncations", {2}, {0, 1});
+    write_dict_episode(w, 0, 3);
+    write_dict_episode(w, 1, 2);
   }
-  expect_error([&] { read_minari(path); }, {path, "'episode_0/observations'", "group", "dict"});
-  expect_error([&] { read_dataset(path); }, {path, "'episode_0/observations'", "dict"});
+  const Dataset d = read_dataset(path);
+  // No dataset id: a goal-conditioned observation, observation (4) then desired_goal (2).
+  ASSERT_EQ(d.observation_keys, (std::vector<ObservationPart>{{"observation", 4}, {"desired_goal", 2}}));
+  ASSERT_EQ(d.observation_dim(), 6);
+  ASSERT_EQ(d.size(), 5);
+  EXPECT_EQ(d.precision, Precision::Float64);
+  const std::vector<double> row4 = {101, 111, 121, 131, 5, 6};  // episode 1, t = 1
+  for (int k = 0; k < 6; ++k) EXPECT_EQ(d.observations.at(4, k), row4[k]);
+  // The final observations (t = T) are kept aside, one per episode.
+  ASSERT_EQ(d.final_observations.rows, 2);
+  EXPECT_EQ(d.final_observations.at(0, 0), 3.0);
+  EXPECT_EQ(d.final_observations.at(1, 0), 102.0);
+  EXPECT_EQ(d.final_observations.at(1, 5), 6.0);
+}
+
+TEST(Hdf5Minari, ChosenKeysSetTheColumnsAndAGroupKeyTakesItsDatasetsInNameOrder) {
+  TempDir dir;
+  const std::string path = dir.file("main_data.hdf5");
+  {
+    FixtureWriter w(path);
+    write_dict_episode(w, 0, 2, /*nested_goal=*/true);
+  }
+  ReadOptions options;
+  options.observation_keys = {"achieved_goal", "desired_goal", "observation"};
+  const Dataset d = read_dataset(path, options);
+  ASSERT_EQ(d.observation_keys,
+            (std::vector<ObservationPart>{{"achieved_goal", 2}, {"desired_goal", 3}, {"observation", 4}}));
+  // desired_goal/burner (1 column) comes before desired_goal/kettle (2).
+  const std::vector<double> row1 = {1, -1, 7, 5, 6, 1, 11, 21, 31};
+  for (int k = 0; k < 9; ++k) EXPECT_EQ(d.observations.at(1, k), row1[k]) << k;
+
+  options.observation_keys = {"desired_goal/kettle"};
+  EXPECT_EQ(read_dataset(path, options).observation_dim(), 2);
+  // Without keys: observation, then the goal group.
+  EXPECT_EQ(read_dataset(path).observation_dim(), 7);
+
+  options.observation_keys = {"goal"};
+  expect_error([&] { read_dataset(path, options); },
+               {path, "observation key 'goal'", "'achieved_goal'", "'desired_goal/kettle'", "--observation-keys"});
+  options.observation_keys = {"desired_goal", "desired_goal/kettle"};
+  expect_error([&] { read_dataset(path, options); }, {path, "repeats 'desired_goal/kettle'"});
+}
+
+TEST(Hdf5Minari, ObservationKeysOnAFlatFileAreAnError) {
+  TempDir dir;
+  const std::string path = dir.file("main_data.hdf5");
+  {
+    FixtureWriter w(path);
+    write_minari_episode(w, 0, 2, false, true);
+  }
+  ReadOptions options;
+  options.observation_keys = {"observation"};
+  expect_error([&] { read_dataset(path, options); }, {path, "'episode_0/observations'", "one array"});
+}
+
+// Minari's metadata.json: spaces as JSON strings with Python's Infinity, counts, the dataset id.
+std::string minari_metadata(int episodes, int steps, const std::string& id, int observation_width = 4) {
+  const std::string observation_space =
+      "{\\\"type\\\": \\\"Dict\\\", \\\"subspaces\\\": {\\\"achieved_goal\\\": {\\\"type\\\": \\\"Box\\\", "
+      "\\\"dtype\\\": \\\"float64\\\", \\\"shape\\\": [2], \\\"low\\\": [-Infinity, -Infinity], \\\"high\\\": "
+      "[Infinity, Infinity]}, \\\"desired_goal\\\": {\\\"type\\\": \\\"Box\\\", \\\"dtype\\\": \\\"float64\\\", "
+      "\\\"shape\\\": [2], \\\"low\\\": [-Infinity, -Infinity], \\\"high\\\": [Infinity, Infinity]}, "
+      "\\\"observation\\\": {\\\"type\\\": \\\"Box\\\", \\\"dtype\\\": \\\"float64\\\", \\\"shape\\\": [" +
+      std::to_string(observation_width) + "], \\\"low\\\": [], \\\"high\\\": []}}}";
+  return "{\"total_episodes\": " + std::to_string(episodes) + ", \"total_steps\": " + std::to_string(steps) +
+         ", \"data_format\": \"hdf5\", \"observation_space\": \"" + observation_space +
+         "\", \"action_space\": \"{\\\"type\\\": \\\"Box\\\", \\\"dtype\\\": \\\"float32\\\", \\\"shape\\\": [2], "
+         "\\\"low\\\": [-1.0, -1.0], \\\"high\\\": [1.0, 1.0]}\", \"dataset_id\": \"" + id +
+         "\", \"minari_version\": \"0.4.3\"}";
+}
+
+TEST(Hdf5Minari, MetadataJsonGivesTheDatasetIdAndIsCheckedAgainstTheFile) {
+  TempDir dir;
+  fs::create_directories(dir.path() / "large-v1" / "data");
+  const std::string data_dir = (dir.path() / "large-v1" / "data").string();
+  const std::string path = data_dir + "/main_data.hdf5", metadata = data_dir + "/metadata.json";
+  {
+    FixtureWriter w(path);
+    write_dict_episode(w, 0, 3);
+  }
+  // D4RL's antmaze in Minari: achieved_goal (x, y) then observation make D4RL's qpos + qvel.
+  write_text(metadata, minari_metadata(1, 3, "D4RL/antmaze/large-diverse-v1"));
+  const Dataset d = read_dataset((dir.path() / "large-v1").string());
+  EXPECT_EQ(d.dataset_id, "D4RL/antmaze/large-diverse-v1");
+  EXPECT_EQ(d.observation_keys, (std::vector<ObservationPart>{{"achieved_goal", 2}, {"observation", 4}}));
+  write_text(metadata, minari_metadata(1, 3, "D4RL/pointmaze/large-v2"));
+  EXPECT_EQ(read_dataset(path).observation_keys, (std::vector<ObservationPart>{{"observation", 4}}));
+
+  write_text(metadata, minari_metadata(1, 4, "D4RL/pointmaze/large-v2"));
+  expect_error([&] { read_dataset(path); }, {metadata, "'total_steps'", "says 4", "holds 3 steps"});
+  write_text(metadata, minari_metadata(2, 3, "D4RL/pointmaze/large-v2"));
+  expect_error([&] { read_dataset(path); }, {metadata, "'total_episodes'", "holds 1 episodes"});
+  write_text(metadata, minari_metadata(1, 3, "D4RL/pointmaze/large-v2", 5));
+  expect_error([&] { read_dataset(path); }, {metadata, "'observation_space'", "'observation' 5 wide", "4 columns"});
+  write_text(metadata, "{\"total_steps\": 3,");
+  expect_error([&] { read_dataset(path); }, {metadata, "not valid JSON"});
+  write_text(metadata, "{\"data_format\": \"arrow\"}");
+  expect_error([&] { read_dataset(path); }, {metadata, "'data_format'", "arrow", "hdf5"});
+}
+
+TEST(Hdf5Minari, DefaultKeysFollowTheDatasetId) {
+  const std::vector<std::string> goal_env = {"achieved_goal", "desired_goal", "observation"};
+  EXPECT_EQ(default_observation_keys(goal_env, "D4RL/antmaze/medium-play-v1"),
+            (std::vector<std::string>{"achieved_goal", "observation"}));
+  EXPECT_EQ(default_observation_keys(goal_env, "D4RL/kitchen/mixed-v2"), (std::vector<std::string>{"observation"}));
+  EXPECT_EQ(default_observation_keys(goal_env, "mine/reach-v0"),
+            (std::vector<std::string>{"observation", "desired_goal"}));
+  EXPECT_EQ(default_observation_keys({"image", "depth"}, ""), (std::vector<std::string>{"depth", "image"}));
+}
+
+// A dataset with final observations, dictionary observation keys and infos, in float32.
+Dataset minari_ready_dataset() {
+  Dataset d;
+  d.precision = Precision::Float32;
+  const int64_t n = 7;
+  d.observations = Array2D(n, 5);
+  d.actions = Array2D(n, 2);
+  for (int64_t i = 0; i < n; ++i) {
+    for (int k = 0; k < 5; ++k) d.observations.at(i, k) = static_cast<float>(0.1 * i + k);
+    for (int k = 0; k < 2; ++k) d.actions.at(i, k) = static_cast<float>(-0.3 * i + k);
+  }
+  d.rewards = {0, 0.5, 1, 0, 0, 0.1, 2};
+  d.terminals = {0, 0, 1, 0, 0, 0, 0};
+  d.timeouts = {0, 0, 0, 0, 1, 0, 1};
+  d.infos["goal"] = Array2D(n, 2);
+  d.infos["goal"].at(3, 1) = 0.3;  // not a float32: kept as float64
+  d.infos["nested/flag"] = Array2D(n, 1);
+  d.observation_keys = {{"observation", 3}, {"desired_goal/xy", 2}};
+  d.final_observations = Array2D(3, 5);
+  for (int64_t e = 0; e < 3; ++e)
+    for (int k = 0; k < 5; ++k) d.final_observations.at(e, k) = static_cast<float>(-e - 0.25 * k);
+  return d;
+}
+
+TEST(Hdf5Minari, WrittenFolderReadsBackBitExact) {
+  TempDir dir;
+  const Dataset d = minari_ready_dataset();
+  const std::string out = (dir.path() / "fist" / "toy-v3").string();
+  WriteOptions options;
+  options.layout = DatasetLayout::Minari;
+  options.action_low = {-1, -1};
+  options.action_high = {1, 1};
+  write_dataset(out, d, options);
+  EXPECT_TRUE(fs::is_regular_file(out + "/data/main_data.hdf5"));
+  const std::string metadata = read_text_file(out + "/data/metadata.json");
+  for (const char* expected : {"\"total_episodes\": 3", "\"total_steps\": 7", "\"dataset_id\": \"toy-v3\"",
+                               "\"minari_version\"", "Infinity", "\"data_format\": \"hdf5\""})
+    EXPECT_NE(metadata.find(expected), std::string::npos) << expected << " in " << metadata;
+
+  const Dataset back = read_dataset(out);
+  EXPECT_TRUE(back == d);
+  EXPECT_EQ(back.final_observations, d.final_observations);
+  EXPECT_EQ(back.observation_keys, d.observation_keys);
+  EXPECT_EQ(back.dataset_id, "toy-v3");
+  EXPECT_EQ(back.infos.at("goal").at(3, 1), 0.3);
+
+  // Rewritten with gzip and an id of its own: the same data.
+  options.gzip = true;
+  options.dataset_id = "fist/toy-v3";
+  write_minari(out, back, options);
+  const Dataset again = read_dataset(out);
+  EXPECT_TRUE(again == d);
+  EXPECT_EQ(again.final_observations, d.final_observations);
+  EXPECT_EQ(again.dataset_id, "fist/toy-v3");
+}
+
+TEST(Hdf5Minari, DataWithoutFinalObservationsNeedDropLastStep) {
+  TempDir dir;
+  Dataset d = minari_ready_dataset();
+  d.final_observations = Array2D();
+  d.observation_keys.clear();
+  const std::string out = dir.file("from-d4rl");
+  expect_error([&] { write_minari(out, d); }, {out, "final observations", "drop_last_step"});
+  WriteOptions options;
+  options.drop_last_step = true;
+  write_minari(out, d, options);
+  const Dataset back = read_dataset(out);
+  // Episodes of 3, 2 and 2 rows keep 2, 1 and 1 steps; each last row became the final observation.
+  ASSERT_EQ(back.size(), 4);
+  EXPECT_EQ(back.observations.at(2, 0), d.observations.at(3, 0));
+  EXPECT_EQ(back.final_observations.at(0, 0), d.observations.at(2, 0));
+  EXPECT_EQ(back.terminals, (std::vector<uint8_t>{0, 1, 0, 0}));
+  EXPECT_EQ(back.timeouts, (std::vector<uint8_t>{0, 0, 1, 1}));
+
+  options.dataset_id = "no version";
+  expect_error([&] { write_minari(out, d, options); }, {out, "'no version'", "name-v<version>"});
+  options.dataset_id.clear();
+  options.action_low = {-1};
+  expect_error([&] { write_minari(out, d, options); }, {out, "action bounds", "expected 2"});
 }
 
 TEST(Hdf5Minari, ChecksObservationRowsAndNamesTheEpisodeOfANaN) {

@@ -246,7 +246,10 @@ Dataset rollouts_dataset(const Rollouts& rollouts) {
       start.at(r, 0) = e.start;
       run.at(r, 0) = e.run;
     }
-    if (e.steps > 0) (e.task_done ? d.terminals : d.timeouts)[static_cast<size_t>(r - 1)] = 1;
+    if (e.steps > 0) {
+      (e.task_done ? d.terminals : d.timeouts)[static_cast<size_t>(r - 1)] = 1;
+      add_final_observation(d, e.observations.data() + e.steps * S);
+    }
   }
   return d;
 }

@@ -2,6 +2,8 @@
 // arrays in D4RL's flat layout, the same keys D4RL's get_dataset() returns.
 #include <pybind11/stl.h>
 
+#include <optional>
+
 #include <algorithm>
 #include <cstring>
 
@@ -106,13 +108,30 @@ Dataset dataset_from_dict(const py::dict& arrays, const std::string& what) {
                                              : std::vector<uint8_t>(static_cast<size_t>(n), 0);
   d.timeouts = arrays.contains("timeouts") ? flag_column(arrays["timeouts"], what, "timeouts", n)
                                            : std::vector<uint8_t>(static_cast<size_t>(n), 0);
+  if (arrays.contains("final_observations")) {
+    d.final_observations = rows_of(arrays["final_observations"], what, "final_observations", -1);
+    if (d.final_observations.cols != d.observation_dim())
+      throw py::value_error(what + ": 'final_observations' has " + std::to_string(d.final_observations.cols) +
+                            " columns; expected " + std::to_string(d.observation_dim()) +
+                            ", as 'observations' (change it with them, or leave it out)");
+  }
+  if (arrays.contains("observation_keys")) {
+    for (const py::handle item : arrays["observation_keys"]) {
+      const auto pair = item.cast<py::tuple>();
+      if (pair.size() != 2)
+        throw py::value_error(what + ": 'observation_keys' must hold (key, columns) pairs");
+      d.observation_keys.push_back({pair[0].cast<std::string>(), pair[1].cast<int64_t>()});
+    }
+  }
+  if (arrays.contains("dataset_id")) d.dataset_id = arrays["dataset_id"].cast<std::string>();
   for (const auto& [key_handle, value] : arrays) {
     const std::string key = py::str(key_handle);
-    if (key == "observations" || key == "actions" || key == "rewards" || key == "terminals" || key == "timeouts")
+    if (key == "observations" || key == "actions" || key == "rewards" || key == "terminals" || key == "timeouts" ||
+        key == "final_observations" || key == "observation_keys" || key == "dataset_id")
       continue;
     if (key.rfind(kInfoPrefix, 0) != 0 || key.size() == std::strlen(kInfoPrefix))
       throw py::value_error(what + ": unknown key '" + key + "' (expected observations, actions, rewards, terminals, "
-                            "timeouts or infos/<name>)");
+                            "timeouts, infos/<name>, or Minari's final_observations, observation_keys, dataset_id)");
     d.infos[key.substr(std::strlen(kInfoPrefix))] = rows_of(value, what, key, n);
   }
   d.validate(what);
@@ -129,6 +148,15 @@ py::dict dataset_to_dict(const Dataset& data) {
   out["timeouts"] = flags(data.timeouts);
   for (const auto& [name, values] : data.infos)
     out[py::str(kInfoPrefix + name)] = reals(values.values, values.rows, values.cols, false, data.precision, true);
+  if (data.final_observations.rows > 0)
+    out["final_observations"] = reals(data.final_observations.values, data.final_observations.rows,
+                                      data.final_observations.cols, false, data.precision, false);
+  if (!data.observation_keys.empty()) {
+    py::list keys;
+    for (const auto& part : data.observation_keys) keys.append(py::make_tuple(part.key, part.columns));
+    out["observation_keys"] = keys;
+  }
+  if (!data.dataset_id.empty()) out["dataset_id"] = data.dataset_id;
   return out;
 }
 
@@ -146,35 +174,60 @@ Dataset dataset_argument(py::handle value, const std::string& name) {
 void bind_datasets(py::module_& m) {
   m.def(
       "read_dataset",
-      [](const py::object& path, bool load_infos) {
+      [](const py::object& path, bool load_infos, const std::optional<std::vector<std::string>>& observation_keys) {
         const std::string p = path_text(path);
         Dataset d;
         {
           py::gil_scoped_release release;
           ReadOptions o;
           o.load_infos = load_infos;
+          if (observation_keys) {
+            if (observation_keys->empty()) throw py::value_error(p + ": observation_keys is empty; name at least one key");
+            o.observation_keys = *observation_keys;
+          }
           d = read_dataset(p, o);
         }
         return dataset_to_dict(d);
       },
-      py::arg("path"), py::arg("load_infos") = true,
+      py::arg("path"), py::arg("load_infos") = true, py::arg("observation_keys") = py::none(),
       "Reads a D4RL-layout or Minari-layout HDF5 file (or a Minari dataset directory) into a dict in D4RL's\n"
       "flat layout: observations (N, S) and actions (N, A) as float32 or float64 (as the file stores them),\n"
       "rewards (N,), terminals and timeouts (N,) as bool, and infos/<name> (N, C). A Minari file is\n"
-      "flattened: each episode's final observation is dropped and its last row ends it.");
+      "flattened: each episode's last row ends it and its final observation goes to final_observations\n"
+      "(E, S). A dictionary observation is flattened from observation_keys (a list, e.g.\n"
+      "['observation', 'desired_goal']; default: D4RL's flat observation for D4RL's datasets, see\n"
+      "docs/data.md), recorded as observation_keys: [(key, columns), ...]; metadata.json's dataset_id as\n"
+      "dataset_id.");
   m.def(
       "write_dataset",
-      [](const py::object& path, const py::dict& data, bool gzip, int gzip_level) {
+      [](const py::object& path, const py::dict& data, bool gzip, int gzip_level, const std::string& layout,
+         const std::optional<std::string>& dataset_id, const std::optional<std::vector<double>>& action_low,
+         const std::optional<std::vector<double>>& action_high, bool drop_last_step) {
         const std::string p = path_text(path);
         const Dataset d = dataset_from_dict(data, p);
-        py::gil_scoped_release release;
         WriteOptions o;
         o.gzip = gzip;
         o.gzip_level = gzip_level;
-        write_d4rl(p, d, o);
+        if (layout == "minari") o.layout = DatasetLayout::Minari;
+        else if (layout != "d4rl") throw py::value_error(p + ": layout must be 'd4rl' or 'minari', got '" + layout + "'");
+        if (o.layout == DatasetLayout::D4RL && (dataset_id || action_low || action_high || drop_last_step))
+          throw py::value_error(p + ": dataset_id, action_low, action_high and drop_last_step apply to layout='minari'");
+        o.dataset_id = dataset_id ? *dataset_id : d.dataset_id;
+        if (action_low) o.action_low = *action_low;
+        if (action_high) o.action_high = *action_high;
+        o.drop_last_step = drop_last_step;
+        py::gil_scoped_release release;
+        write_dataset(p, d, o);
       },
-      py::arg("path"), py::arg("data"), py::arg("gzip") = false, py::arg("gzip_level") = 4,
-      "Writes a dict in D4RL's flat layout (as read_dataset returns) to an HDF5 file, atomically.\n"
+      py::arg("path"), py::arg("data"), py::arg("gzip") = false, py::arg("gzip_level") = 4, py::arg("layout") = "d4rl",
+      py::arg("dataset_id") = py::none(), py::arg("action_low") = py::none(), py::arg("action_high") = py::none(),
+      py::arg("drop_last_step") = false,
+      "Writes a dict in D4RL's flat layout (as read_dataset returns), atomically.\n"
+      "layout='d4rl': one HDF5 file. layout='minari': Minari's dataset folder, path/data/main_data.hdf5\n"
+      "and path/data/metadata.json, readable by minari.MinariDataset(path + '/data'); it needs\n"
+      "final_observations (E, S), one per episode, unless drop_last_step=True (each episode's last row\n"
+      "becomes its final observation). observation_keys, when given, store the observations as a\n"
+      "dictionary; dataset_id defaults to the folder's name; action_low/action_high bound action_space.\n"
       "observations and actions must share one dtype, float32 or float64: the file's precision.\n"
       "rewards, terminals and timeouts default to zeros; other keys must be infos/<name> with N rows.\n"
       "Reading the file back gives the same arrays bit for bit (a float32 file keeps a rewards or infos\n"

@@ -13,6 +13,8 @@ def with_extra_columns(dataset, columns):
     out = dict(dataset)
     obs = dataset["observations"]
     out["observations"] = np.concatenate([obs, np.zeros((len(obs), columns), obs.dtype)], axis=1)
+    final = dataset["final_observations"]  # one per episode, as wide as the observations
+    out["final_observations"] = np.concatenate([final, np.zeros((len(final), columns), final.dtype)], axis=1)
     return out
 
 

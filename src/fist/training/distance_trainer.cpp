@@ -100,6 +100,7 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
   if (demos) {
     inputs["demo_rows"] = demos->size();
     inputs["demo_fingerprint"] = dataset_fingerprint(*demos);
+    if (!demos->observation_keys.empty()) inputs["demo_observation_keys"] = observation_key_pairs(*demos);
     inputs["demo_pairs_per_batch"] = demo_rows;
   }
   const RunPaths paths(out_dir);

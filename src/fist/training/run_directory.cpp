@@ -158,6 +158,12 @@ std::string dataset_fingerprint(const Dataset& data) {
   return h.hex();
 }
 
+std::vector<std::pair<std::string, int64_t>> observation_key_pairs(const Dataset& data) {
+  std::vector<std::pair<std::string, int64_t>> pairs;
+  for (const auto& part : data.observation_keys) pairs.emplace_back(part.key, part.columns);
+  return pairs;
+}
+
 TrainingResult cached_training_result(const RunPaths& paths) {
   auto result = training_result_from_json(read_text_file(paths.result), paths.result);
   result.from_cache = true;

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "fist/common/fingerprint.h"
 #include "fist/data/dataset.h"
@@ -51,5 +53,8 @@ class JsonlLog {
 // A 64-bit hash (hex) of a dataset's observations, actions and episode flags, recorded in
 // config.json so a rerun on other data in the same directory is not mistaken for a cached run.
 std::string dataset_fingerprint(const Dataset& data);
+// The keys a dictionary observation was flattened from, as [key, columns] pairs (config.json's
+// inputs.observation_keys); empty for a flat observation.
+std::vector<std::pair<std::string, int64_t>> observation_key_pairs(const Dataset& data);
 
 }  // namespace fist

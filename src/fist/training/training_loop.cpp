@@ -25,6 +25,8 @@ RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved
   nlohmann::ordered_json inputs;
   inputs["data_rows"] = data.size();
   inputs["data_fingerprint"] = dataset_fingerprint(data);
+  // A dictionary observation's flattening, so the order the model expects is on record.
+  if (!data.observation_keys.empty()) inputs["observation_keys"] = observation_key_pairs(data);
   for (const auto& [key, value] : extra_inputs.items()) inputs[key] = value;
   if (!init_model.empty()) {
     inputs["init_model"] = init_model;

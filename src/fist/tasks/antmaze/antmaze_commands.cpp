@@ -5,11 +5,13 @@
 #include <thread>
 
 #include "fist/cli/args.h"
+#include "fist/cli/dataset_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/tasks/antmaze/ant_controller.h"
+#include "fist/tasks/antmaze/ant_maze.h"
 #include "fist/tasks/antmaze/antmaze_data.h"
 
 namespace fist::cli {
@@ -134,7 +136,7 @@ int demos_command(const Argv& argv) {
             "Generates demonstrations on the unblocked maze from random starts outside the region (cells free "
             "in the region's blocked layout) to the centre of the region's target cell.");
   args.required("region", "left, right or bottom")
-      .required("out", "output HDF5 file")
+      .required("out", "output HDF5 file or Minari folder")
       .option("layout", "large", "the maze the demos walk in")
       .option("count", "10", "demonstrations")
       .option("seed", "0", "random seed")
@@ -143,6 +145,7 @@ int demos_command(const Argv& argv) {
       .option("max-steps", "1000", "a demo that has not arrived by then is discarded")
       .option("precision", "float32", "float32 or float64");
   add_navigator_options(args);
+  add_format_option(args, "out");
   if (!args.parse(argv)) return 0;
   const MazeRegion& region = maze_region(args.str("region"));
   AntMazeDemoConfig c;
@@ -155,7 +158,9 @@ int demos_command(const Argv& argv) {
   c.navigator = navigator_config(args);
   const Dataset demos = generate_antmaze_demos(MazeLayout::resolve(args.str("layout")),
                                                MazeLayout::builtin(region.blocked_layout), region.target, c);
-  write_d4rl(args.str("out"), demos);
+  // Minari's action_space: the ant's actions are clipped to [-1, 1] (AntMaze::action_range).
+  write_dataset(args.str("out"), demos,
+                write_options(args, std::vector<double>(AntMaze::kActions, -1.0), std::vector<double>(AntMaze::kActions, 1.0)));
   std::printf("%d demos, %lld rows to cell (%d, %d) -> %s\n", c.count, static_cast<long long>(demos.size()),
               region.target.row, region.target.col, args.str("out").c_str());
   return 0;

@@ -117,6 +117,8 @@ Dataset generate_antmaze_episodes(const std::shared_ptr<const AntMazeModel>& mod
       env.step(action);
     }
     data.timeouts[static_cast<size_t>(t - 1)] = 1;
+    env.observation(obs);
+    add_final_observation(data, obs);
     if (on_episode) on_episode();
   }
   return data;
@@ -256,10 +258,14 @@ Dataset generate_antmaze_demos(const MazeLayout& layout, const MazeLayout& start
     }
     const int64_t length = static_cast<int64_t>(act_buf.size() / AntMaze::kActions);
     if (!arrived || length < config.min_length) continue;
+    // The last action is carried out for the final observation.
+    env.step(action);
+    env.observation(obs);
     Dataset demo = empty_antmaze_dataset(length, config.precision);
     RowWriter writer(demo);
     for (int64_t t = 0; t < length; ++t) writer.write(t, &obs_buf[kObs * t], &act_buf[AntMaze::kActions * t], goal);
     demo.terminals[static_cast<size_t>(length - 1)] = 1;
+    add_final_observation(demo, obs);
     demos.push_back(std::move(demo));
   }
   if (static_cast<int>(demos.size()) < config.count)

@@ -157,7 +157,10 @@ Dataset generate_kitchen_episodes(const KitchenTask& task, int episodes, uint64_
       const bool last = end || cut || t + 1 == config.max_steps;
       data.terminals.push_back(last && after_done >= 0 ? 1 : 0);
       data.timeouts.push_back(last && after_done < 0 ? 1 : 0);
-      if (last) break;
+      if (last) {
+        add_final_observation(data, observation);  // the observation after the last step
+        break;
+      }
     }
     if (progress) progress->tick(e + 1);
     if (config.on_episode) config.on_episode();

@@ -91,6 +91,12 @@ Dataset generate_maze_data(const MazeLayout& layout, const MazeDataConfig& confi
     data.timeouts[t] = done ? 1 : 0;
     env.step(action);
     ++episode_steps;
+    if (done || t + 1 == n) {
+      // The episode's final observation: the state its last action led to (the next one starts there).
+      double next[4];
+      env.observation(next);
+      add_final_observation(data, next);
+    }
     if (done) {
       const auto goal = random_goal(layout, rng);
       env.set_target(goal[0], goal[1]);
@@ -136,11 +142,16 @@ Dataset generate_maze_demos(const MazeLayout& layout, const MazeCell& target_cel
     }
     const int64_t length = static_cast<int64_t>(act_buf.size() / 2);
     if (!arrived || length < config.min_length) continue;
+    // The last action (the one that found the goal reached) is carried out for the final observation.
+    double final_observation[4];
+    env.step(action);
+    env.observation(final_observation);
     Dataset demo = empty_maze_dataset(length, config.precision);
     RowWriter writer(demo);
     for (int64_t t = 0; t < length; ++t) writer.write(t, &obs_buf[4 * t], &act_buf[2 * t], env.target(),
                                                       config.precision == Precision::Float32);
     demo.terminals[length - 1] = 1;
+    add_final_observation(demo, final_observation);
     demos.push_back(std::move(demo));
   }
   if (static_cast<int>(demos.size()) < config.count)

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/cli/args.h"
+#include "fist/cli/dataset_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
@@ -38,17 +39,19 @@ int layout_command(const Argv& argv) {
   return 0;
 }
 
-void write_dataset(const Dataset& data, const std::string& out, bool gzip) {
-  WriteOptions w;
-  w.gzip = gzip;
-  write_d4rl(out, data, w);
+// --out in the layout --format names; Minari's action_space is the range PointMaze::step clips
+// actions to, [-1, 1] (PointMaze::action_range).
+void write_output(const Dataset& data, const Args& args) {
+  WriteOptions w = write_options(args, {-1.0, -1.0}, {1.0, 1.0});
+  w.gzip = args.is_set("gzip");
+  write_dataset(args.str("out"), data, w);
 }
 
 int data_command(const Argv& argv) {
   Args args("fist maze data --out FILE [options]",
             "Generates offline PointMaze data as D4RL's maze2d generator does: one continuous noisy rollout "
             "of the waypoint controller with goal resampling, written in D4RL's HDF5 layout.");
-  args.required("out", "output HDF5 file (written atomically); a JSON summary goes beside it (FILE.json)")
+  args.required("out", "output HDF5 file or Minari folder (written atomically); a JSON summary goes beside it (OUT.json)")
       .option("layout", "left-blocked", "built-in layout name or layout file")
       .option("transitions", "4000000", "number of transitions (rows)")
       .option("seed", "0", "random seed")
@@ -57,6 +60,7 @@ int data_command(const Argv& argv) {
       .option("precision", "float32", "float32 or float64 storage")
       .flag("gzip", "compress the arrays with gzip")
       .flag("quiet", "no progress line");
+  add_format_option(args, "out");
   if (!args.parse(argv)) return 0;
   const auto layout = MazeLayout::resolve(args.str("layout"));
   MazeDataConfig c;
@@ -72,7 +76,7 @@ int data_command(const Argv& argv) {
   progress.finish();
   const double gen_seconds = progress.elapsed_seconds();
   Progress write_timer("write", 0, "files", false);
-  write_dataset(data, args.str("out"), args.is_set("gzip"));
+  write_output(data, args);
   const double write_seconds = write_timer.elapsed_seconds();
   const auto episodes = split_episodes(data);
   const double total = gen_seconds + write_seconds;
@@ -103,7 +107,7 @@ int demos_command(const Argv& argv) {
   Args args("fist maze demos --region left|right|bottom --out FILE [options]",
             "Generates demonstrations of a region's task on the unblocked maze: random resets driven by the "
             "noisy waypoint controller to the region's target; short demos are discarded.");
-  args.required("out", "output HDF5 file (written atomically)")
+  args.required("out", "output HDF5 file or Minari folder (written atomically)")
       .option("region", "left", "left, right or bottom: picks the target cell")
       .option("target", "", "X,Y target in qpos coordinates instead of a region's target cell")
       .option("layout", "large", "maze the demos are made in")
@@ -114,6 +118,7 @@ int demos_command(const Argv& argv) {
       .option("max-steps", "1000", "discard demos that have not arrived after this many steps")
       .option("precision", "float32", "float32 or float64 storage")
       .flag("gzip", "compress the arrays with gzip");
+  add_format_option(args, "out");
   if (!args.parse(argv)) return 0;
   const auto layout = MazeLayout::resolve(args.str("layout"));
   MazeCell target = maze_region(args.str("region")).target;
@@ -129,7 +134,7 @@ int demos_command(const Argv& argv) {
   c.max_episode_steps = static_cast<int>(args.integer("max-steps"));
   c.precision = parse_precision(args.str("precision"));
   const Dataset demos = generate_maze_demos(layout, target, c);
-  write_dataset(demos, args.str("out"), args.is_set("gzip"));
+  write_output(demos, args);
   const auto episodes = split_episodes(demos);
   std::printf("wrote %zu demos (%lld transitions; lengths", episodes.size(), static_cast<long long>(demos.size()));
   for (const auto& e : episodes) std::printf(" %lld", static_cast<long long>(e.length()));
