@@ -45,6 +45,7 @@ int run_command(const Argv& args) {
       {"reproduce", "reproduce the paper's experiments end to end", reproduce_command},
       {"export", "a trained policy as one file for the torch-free runtime (C++, Python)", export_command},
       {"report", "the results page of a reproduction (markdown and a bar chart)", report_command},
+      {"methods", "every method with its origin and what it is (docs/methods.md)", methods_command},
       {"version", "print the version", version_command},
   };
   if (!args.empty() && (args[0] == "--version" || args[0] == "-V")) return version_command(args);

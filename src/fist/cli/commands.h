@@ -22,6 +22,7 @@ int finetune_command(const Argv& argv);
 int reproduce_command(const Argv& argv);
 int evaluate_command(const Argv& argv);
 int report_command(const Argv& argv);
+int methods_command(const Argv& argv);
 int export_command(const Argv& argv);
 
 // `fist reproduce <task> argv...` and `fist evaluate <task> argv...` as functions, for the Python

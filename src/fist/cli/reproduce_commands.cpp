@@ -114,7 +114,8 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
       .option("finetune-epochs", "",
               "epochs of skill fine-tuning over the demos' windows (default: the budget's); other epochs than the "
               "budget's keep their results in <" + kind + ">/finetune-epochs-<N>, beside the shared stages")
-      .option("methods", "fist", "comma-separated methods, or all. " + methods_by_origin(task))
+      .option("methods", "fist", "comma-separated methods, or all (what each is: docs/methods.md, fist methods). " +
+                                     methods_by_origin(task))
       .option("seeds", "3", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
       .option("starts", "", "start states a drawn protocol draws per evaluation seed (default: the budget's)")
       .option("runs", "", "runs of every start (default: the budget's)")
@@ -255,6 +256,26 @@ std::vector<Subcommand> per_task(const std::string& what, int (*command)(const T
 }  // namespace
 
 int report_command(const Argv& argv) { return dispatch("fist report", per_task("the results page of", report_task), argv); }
+
+int methods_command(const Argv& argv) {
+  Args args("fist methods [--markdown]",
+            "Lists every task's methods with their origin (the paper's, the authors' code, beyond the paper) and "
+            "what each is; --markdown prints docs/methods.md.");
+  args.flag("markdown", "print the page as markdown (docs/methods.md is this output)");
+  if (!args.parse(argv)) return 0;
+  if (args.is_set("markdown")) {
+    std::fputs(methods_markdown(tasks()).c_str(), stdout);
+    return 0;
+  }
+  for (const Task* task : tasks()) {
+    std::printf("%s (fist reproduce %s):\n", task->title().c_str(), task->name().c_str());
+    for (const auto origin : {MethodOrigin::Paper, MethodOrigin::Authors, MethodOrigin::BeyondThePaper})
+      for (const Method& m : task_method_list(*task))
+        if (m.origin == origin)
+          std::printf("  %-24s %-18s %s\n", m.name.c_str(), origin_label(origin), m.description.c_str());
+  }
+  return 0;
+}
 
 int reproduce_command(const Argv& argv) {
   return dispatch("fist reproduce", per_task("the paper's experiment on", reproduce_task), argv);

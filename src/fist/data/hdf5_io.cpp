@@ -1316,6 +1316,10 @@ void write_minari(const std::string& dir, const Dataset& data, const WriteOption
   write_text_atomically((fs::path(data_dir) / "metadata.json").string(), metadata.dump(2) + "\n");
 }
 
+std::string dataset_path(const std::string& dir, const std::string& name, DatasetLayout layout) {
+  return (std::filesystem::path(dir) / (layout == DatasetLayout::Minari ? name : name + ".h5")).string();
+}
+
 void write_dataset(const std::string& path, const Dataset& data, const WriteOptions& options) {
   if (options.layout == DatasetLayout::Minari) return write_minari(path, data, options);
   write_d4rl(path, data, options);

@@ -106,4 +106,8 @@ void write_minari(const std::string& dir, const Dataset& data, const WriteOption
 // write_d4rl or write_minari, as options.layout says.
 void write_dataset(const std::string& path, const Dataset& data, const WriteOptions& options = {});
 
+// Where a generator writes the dataset it calls `name` inside `dir`: dir/name.h5 in D4RL's layout,
+// the folder dir/name in Minari's.
+std::string dataset_path(const std::string& dir, const std::string& name, DatasetLayout layout);
+
 }  // namespace fist

@@ -364,4 +364,27 @@ void render_report_png(const Task& task, const std::vector<VariantResult>& resul
   render_bar_chart_png(groups, o, path);
 }
 
+std::string methods_markdown(const std::vector<const Task*>& tasks) {
+  std::string md =
+      "# Methods\n\n"
+      "Every method `fist reproduce <task> --methods NAME,...` runs, by task, with where it comes from: "
+      "the paper's (its method, baselines and ablations), the authors' code (a configuration of their "
+      "released code that the paper does not describe), or beyond the paper (this project's research "
+      "variants, never the headline's method). Generated from the method registry by "
+      "`fist methods --markdown`; a test holds this page to it.\n";
+  for (const Task* task : tasks) {
+    const std::vector<Method> methods = task_method_list(*task);
+    md += "\n## " + task->title() + " (`fist reproduce " + task->name() + "`)\n\n";
+    md += "| method | origin | what it is |\n|---|---|---|\n";
+    for (const auto origin : {MethodOrigin::Paper, MethodOrigin::Authors, MethodOrigin::BeyondThePaper})
+      for (const Method& m : methods)
+        if (m.origin == origin) {
+          std::string description = m.description;
+          for (size_t i = 0; (i = description.find('|', i)) != std::string::npos; i += 2) description.replace(i, 1, "\\|");
+          md += "| `" + m.name + "` | " + origin_label(origin) + " | " + description + " |\n";
+        }
+  }
+  return md;
+}
+
 }  // namespace fist

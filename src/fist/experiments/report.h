@@ -33,6 +33,10 @@ std::map<std::string, std::string> common_data_options(const std::vector<Variant
 // protocol the chart shows.
 std::string report_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget,
                             const std::string& png_name, const std::string& protocol);
+// docs/methods.md: every task's methods grouped by origin, each with its one-line description, as
+// `fist methods --markdown` prints it.
+std::string methods_markdown(const std::vector<const Task*>& tasks);
+
 // The bar chart: one group per variant, one bar per method (mean across seeds of the normalised
 // chart metric, error bar the std), under `protocol`.
 void render_report_png(const Task& task, const std::vector<VariantResult>& results, const std::string& protocol,

@@ -84,6 +84,8 @@ def test_a_failed_worker_stops_the_run_naming_its_seed_and_log(tmp_path):
     assert done.returncode != 0
     assert "worker process for seed 1 failed" in done.stderr
     assert re.search(r"worker1\.\d+\.log", done.stderr), done.stderr
+    # The failed run leaves its log for the user, not the experiment file it handed the worker.
+    assert not list(results_of(tmp_path).glob("experiment.*.json"))
 
 
 def test_a_worker_seed_outside_the_run_is_an_error(tmp_path):

@@ -110,6 +110,10 @@ using StartStates = std::vector<std::vector<std::vector<double>>>;  // [protocol
 class VariantPipeline {
  public:
   VariantPipeline(const Task& task, const ReproductionOptions& options);
+  // A run that fails leaves no workers and no experiment file of theirs behind.
+  ~VariantPipeline();
+  VariantPipeline(const VariantPipeline&) = delete;
+  VariantPipeline& operator=(const VariantPipeline&) = delete;
   VariantResult run();
 
  private:
@@ -230,12 +234,12 @@ void VariantPipeline::prepare_inputs() {
       const Dataset d = task_.generate_data(o_.variant, o_.budget, o_.seed, &p, o_.work_dir + "/shared");
       p.finish();
       write_d4rl(data_path_, d);
-    });
+    }, o_.progress);
   });
   stage("demos", [&] {
     return cached_file_stage(demos_path_.substr(0, demos_path_.size() - 3) + ".stage.json", demos_path_, demos_key, [&] {
       write_d4rl(demos_path_, o_.demos_file.empty() ? task_.generate_demos(o_.variant, o_.seed) : user_demos);
-    });
+    }, o_.progress);
   });
   data_ = read_dataset(data_path_);
   demos_ = read_dataset(demos_path_);
@@ -292,6 +296,12 @@ void VariantPipeline::choose_seeds() {
   }
 }
 
+VariantPipeline::~VariantPipeline() {
+  workers_.clear();  // stops any still running before their experiment file goes
+  std::error_code ec;
+  if (!experiment_file_.empty()) fs::remove(experiment_file_, ec);
+}
+
 // The task's reference policy first, from every seed's starts, for scale: its summary pools the
 // episodes of all seeds.
 void VariantPipeline::run_reference() {
@@ -327,7 +337,7 @@ void VariantPipeline::run_reference() {
 VariantResult VariantPipeline::write_result() {
   // Another command on this work directory may merge its methods at the same time: one at a
   // time, so that neither writes over the other's.
-  const FileLock lock(result_path_ + ".lock", "waiting for another process writing " + result_path_);
+  const FileLock lock(result_path_ + ".lock", o_.progress ? "waiting for another process writing " + result_path_ : "");
   VariantResult merged = result_;
   merge_earlier_methods(task_, order_, result_path_, merged);
   merged.wall_seconds = seconds_since(t_start_);

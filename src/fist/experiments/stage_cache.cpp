@@ -12,10 +12,10 @@ namespace fist {
 namespace fs = std::filesystem;
 
 bool cached_file_stage(const std::string& stamp, const std::string& output, const std::string& settings_json,
-                       const std::function<void()>& produce) {
+                       const std::function<void()>& produce, bool progress) {
   const nlohmann::json settings = nlohmann::json::parse(settings_json);
   // Processes that need the same file make it once (the seeds of `fist reproduce --jobs`).
-  const FileLock lock(stamp + ".lock", "waiting for another process making " + output);
+  const FileLock lock(stamp + ".lock", progress ? "waiting for another process making " + output : "");
   if (fs::exists(stamp) && fs::exists(output)) {
     try {
       if (nlohmann::json::parse(read_text_file(stamp)) == settings) return true;

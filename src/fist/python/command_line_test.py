@@ -103,3 +103,14 @@ def test_the_kitchen_model_option_is_named_in_its_error(fist_run, tmp_path):
         done = fist_run(*command, "--model", tmp_path / "nowhere", "--quiet")
         assert done.returncode == 1, done.stderr
         assert f"--model {tmp_path / 'nowhere'}" in done.stderr and "FIST_KITCHEN_MODEL_DIR" not in done.stderr
+
+
+def test_the_methods_page_is_what_the_registry_says(fist_run):
+    from conftest import SOURCE_DIR
+    done = fist_run("methods", "--markdown")
+    assert done.returncode == 0, done.stderr
+    page = (SOURCE_DIR / "docs" / "methods.md").read_text()
+    assert done.stdout == page, "docs/methods.md is stale: regenerate it with `fist methods --markdown > docs/methods.md`"
+    # Every method of every task is on it, with its origin.
+    listing = fist_run("methods").stdout
+    assert "fist-anywhere" in listing and "beyond the paper" in listing and "the authors' code" in listing

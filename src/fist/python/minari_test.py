@@ -74,3 +74,13 @@ def test_observation_keys_choose_the_columns_and_the_training_run_records_them(r
              "--batch", 8, "--observation-keys", "observation", "--quiet")
     config = json.loads((tmp_path / "skills" / "config.json").read_text())
     assert config["inputs"]["observation_keys"] == [["observation", 4]]
+
+
+def test_antmaze_data_written_as_minari_is_a_folder_beside_the_shards(run_fist, tmp_path):
+    run_fist("antmaze", "data", "--episodes", 2, "--rows", 20, "--episodes-per-shard", 1, "--workers", 1,
+             "--format", "minari", "--out", tmp_path, "--quiet")
+    d = fist.read_dataset(tmp_path / "antmaze_data")
+    assert d["observations"].shape == (40, 29) and len(d["final_observations"]) == 2
+    assert not (tmp_path / "antmaze_data.h5").exists()
+    metadata = json.loads((tmp_path / "antmaze_data" / "data" / "metadata.json").read_text())
+    assert json.loads(metadata["action_space"])["high"] == [1.0] * 8

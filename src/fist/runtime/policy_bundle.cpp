@@ -23,6 +23,9 @@ DenseNetwork* network_named(FistNetworks& n, const std::string& name) {
   if (name == "distance_encoder") return &n.distance_encoder;
   return nullptr;
 }
+const DenseNetwork* network_named(const FistNetworks& n, const std::string& name) {
+  return network_named(const_cast<FistNetworks&>(n), name);  // the same lookup, read-only
+}
 
 Activation activation_named(const std::string& name) {
   for (const auto a : {Activation::None, Activation::Relu, Activation::LeakyRelu})
@@ -51,9 +54,8 @@ Json settings_json(const PolicyBundle& b) {
   j["reselect_every"] = o.reselect_every;
   j["half_weights"] = o.half_precision_weights;
   Json nets = Json::object();
-  FistNetworks copy = n;
   for (const char* name : kNetworkNames) {
-    const DenseNetwork& net = *network_named(copy, name);
+    const DenseNetwork& net = *network_named(n, name);
     if (net.empty()) continue;
     Json layers = Json::array();
     for (const DenseLayer& l : net.layers()) {

@@ -92,7 +92,7 @@ TrainingResult train_action_policy(const Dataset& data, const ActionTrainingConf
                                                   static_cast<double>(config.batch_size * world)));
 
   const RunPaths paths(out_dir);
-  const auto lock = lock_training_run(out_dir, parallel.get());
+  const auto lock = lock_training_run(out_dir, parallel.get(), config.progress);
   const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, Json::object(), parallel.get());
   if (start == RunStart::Cached) return cached_training_result(paths);
 

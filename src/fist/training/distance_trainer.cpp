@@ -104,7 +104,7 @@ TrainingResult train_distance(const Dataset& data, const Dataset* demos, const D
     inputs["demo_pairs_per_batch"] = demo_rows;
   }
   const RunPaths paths(out_dir);
-  const auto lock = lock_training_run(out_dir, parallel.get());
+  const auto lock = lock_training_run(out_dir, parallel.get(), config.progress);
   const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs, parallel.get());
   if (start == RunStart::Cached) return cached_training_result(paths);
 

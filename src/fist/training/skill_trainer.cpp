@@ -198,7 +198,7 @@ TrainingResult train_skills(const Dataset& data, const SkillTrainingConfig& give
   inputs["train_windows"] = sampler.window_count();
   if (validation_sampler) inputs["validation_windows"] = validation_sampler->window_count();
   const RunPaths paths(out_dir);
-  const auto lock = lock_training_run(out_dir, parallel.get());
+  const auto lock = lock_training_run(out_dir, parallel.get(), config.progress);
   const RunStart start = prepare_training_run(paths, to_json(config), data, init_model, inputs, parallel.get());
   if (start == RunStart::Cached) return cached_training_result(paths);
 

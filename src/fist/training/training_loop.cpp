@@ -13,9 +13,9 @@
 
 namespace fist {
 
-std::unique_ptr<FileLock> lock_training_run(const std::string& out_dir, const DataParallel* parallel) {
+std::unique_ptr<FileLock> lock_training_run(const std::string& out_dir, const DataParallel* parallel, bool progress) {
   if (parallel && parallel->rank() != 0) return nullptr;
-  return std::make_unique<FileLock>(out_dir + "/.lock", "waiting for another process training " + out_dir);
+  return std::make_unique<FileLock>(out_dir + "/.lock", progress ? "waiting for another process training " + out_dir : "");
 }
 
 RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved_config_json, const Dataset& data,

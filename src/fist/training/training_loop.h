@@ -39,8 +39,9 @@ RunStart prepare_training_run(const RunPaths& paths, const std::string& resolved
 // Holds `out_dir`'s lock while a run trains there, so that processes asked for the same run (the
 // seeds of `fist reproduce --jobs`, two commands at once) train it once: the others wait, then
 // find it cached. In a data-parallel run rank 0 holds it for all ranks. Call before
-// prepare_training_run and keep the result until the run ends.
-std::unique_ptr<FileLock> lock_training_run(const std::string& out_dir, const DataParallel* parallel);
+// prepare_training_run and keep the result until the run ends. With `progress`, a line says when it
+// waits.
+std::unique_ptr<FileLock> lock_training_run(const std::string& out_dir, const DataParallel* parallel, bool progress);
 
 using LoopValues = std::vector<std::pair<std::string, double>>;
 

@@ -109,6 +109,8 @@ int data_command(const Argv& argv) {
       .flag("gzip", "compress the HDF5 files")
       .flag("quiet", "no progress line");
   add_navigator_options(args);
+  args.option("format", "d4rl", "antmaze_data in D4RL's layout (antmaze_data.h5) or minari (the folder antmaze_data, Minari's layout)",
+              "d4rl|minari");
   if (!args.parse(argv)) return 0;
   const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
   AntMazeDataConfig c;
@@ -117,6 +119,7 @@ int data_command(const Argv& argv) {
   c.seed = args.seed("seed");
   c.workers = static_cast<int>(args.integer("workers"));
   c.gzip = args.is_set("gzip");
+  c.layout = write_options(args).layout;
   c.progress = !args.is_set("quiet");
   c.episode.rows = static_cast<int>(args.integer("rows"));
   c.episode.action_noise = args.number("noise");

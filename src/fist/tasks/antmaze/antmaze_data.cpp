@@ -177,7 +177,10 @@ AntMazeDataSummary generate_antmaze_dataset(const MazeLayout& layout, const std:
   parts.clear();
   WriteOptions w;
   w.gzip = config.gzip;
-  write_d4rl((fs::path(dir) / "antmaze_data.h5").string(), all, w);
+  w.layout = config.layout;
+  w.action_low.assign(AntMaze::kActions, -1.0);  // AntMaze::action_range: step() clips to [-1, 1]
+  w.action_high.assign(AntMaze::kActions, 1.0);
+  write_dataset(dataset_path(dir, "antmaze_data", config.layout), all, w);
 
   AntMazeDataSummary summary;
   summary.rows = all.size();

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "fist/data/dataset.h"
+#include "fist/data/hdf5_io.h"
 #include "fist/envs/maze_layout.h"
 #include "fist/tasks/antmaze/ant_controller.h"
 
@@ -42,6 +43,9 @@ struct AntMazeDataConfig {
   uint64_t seed = 0;
   int workers = 1;
   bool gzip = false;
+  // antmaze_data in D4RL's layout (antmaze_data.h5) or Minari's (the folder antmaze_data); the
+  // shards are D4RL files either way.
+  DatasetLayout layout = DatasetLayout::D4RL;
   bool progress = true;  // the progress line on stderr
   AntMazeEpisodeConfig episode;
 };

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fist/cli/args.h"
+#include "fist/cli/dataset_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
@@ -182,7 +183,10 @@ int data_command(const Argv& argv) {
       .option("seed", "0", "random seed")
       .option("workers", "2", "worker threads (one shard each at a time)")
       .flag("gzip", "compress the HDF5 arrays")
-      .flag("quiet", "no progress line");
+      .flag("quiet", "no progress line")
+      .option("format", "d4rl",
+              "kitchen_data, pretrain/task<k> and demos/task<k> as D4RL files (.h5) or minari (folders in Minari's layout)",
+              "d4rl|minari");
   expert_options(args);
   if (!args.parse(argv)) return 0;
   KitchenDatasetConfig c;
@@ -192,6 +196,7 @@ int data_command(const Argv& argv) {
   c.seed = args.seed("seed");
   c.workers = static_cast<int>(args.integer("workers"));
   c.gzip = args.is_set("gzip");
+  c.layout = write_options(args).layout;
   c.progress = !args.is_set("quiet");
   const KitchenDatasetSummary s = generate_kitchen_dataset(args.str("out"), c);
   std::printf("wrote %lld rows in %lld episodes to %s (%d shards made, %d kept) in %.1f s; summary in %s/summary.json\n",

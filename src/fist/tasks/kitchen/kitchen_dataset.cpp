@@ -90,7 +90,10 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
   const Dataset all = concatenate(shards);
   WriteOptions w;
   w.gzip = config.gzip;
-  write_d4rl((fs::path(dir) / "kitchen_data.h5").string(), all, w);
+  w.layout = config.layout;
+  w.action_low.assign(KitchenModel::kRobotDofs, -1.0);  // Kitchen::action_range: actions are clipped to [-1, 1]
+  w.action_high.assign(KitchenModel::kRobotDofs, 1.0);
+  write_dataset(dataset_path(dir, "kitchen_data", config.layout), all, w);
   summary.rows = all.size();
   summary.episodes = static_cast<int64_t>(split_episodes(all).size());
 
@@ -131,12 +134,12 @@ KitchenDatasetSummary generate_kitchen_dataset(const std::string& dir, const Kit
   for (size_t t = 0; t < paper.size(); ++t) {
     const std::string key = "task" + std::to_string(t + 1);
     const Dataset pretrain = drop_kitchen_subtasks(all, {paper[t].excluded}, "kitchen_data.h5");
-    write_d4rl((fs::path(dir) / "pretrain" / (key + ".h5")).string(), pretrain, w);
+    write_dataset(dataset_path((fs::path(dir) / "pretrain").string(), key, config.layout), pretrain, w);
     size_t demo_episodes = 0;
     if (config.demos > 0) {
       const Dataset demos = generate_kitchen_episodes(paper[t].order, config.demos, kitchen_demo_seed(config.seed, t),
                                                       demo_config);
-      write_d4rl((fs::path(dir) / "demos" / (key + ".h5")).string(), demos, w);
+      write_dataset(dataset_path((fs::path(dir) / "demos").string(), key, config.layout), demos, w);
       demo_episodes = split_episodes(demos).size();
     }
     tasks.push_back({{"task", paper[t].name},

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "fist/data/hdf5_io.h"
 #include "fist/tasks/kitchen/kitchen_data.h"
 
 namespace fist {
@@ -17,6 +18,9 @@ struct KitchenDatasetConfig {
   uint64_t seed = 0;
   int workers = 1;
   bool gzip = false;
+  // kitchen_data, pretrain/task<k> and demos/task<k> in D4RL's layout (.h5 files) or Minari's
+  // (folders); the shards are D4RL files either way.
+  DatasetLayout layout = DatasetLayout::D4RL;
   bool progress = true;  // the progress line on stderr
   KitchenEpisodeConfig episode;
 };

@@ -171,7 +171,8 @@ class KitchenPipelineTask final : public Task {
       // Other processes on this work directory (other tasks' runs, --jobs workers) and other
       // threads of this one make the shared data once: each FileLock opens the file anew, so
       // threads wait on each other as processes do.
-      const FileLock file_lock(dir + ".lock", "waiting for another process making the Kitchen data in " + dir);
+      const bool show = !progress || progress->enabled();
+      const FileLock file_lock(dir + ".lock", show ? "waiting for another process making the Kitchen data in " + dir : "");
       if (!std::filesystem::exists(dir + "/summary.json")) {
         KitchenDatasetConfig c = dataset_config(budget, seed);
         c.progress = !progress || progress->enabled();
