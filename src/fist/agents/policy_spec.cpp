@@ -49,32 +49,35 @@ std::string to_json(const PolicySpec& s) {
   return j.dump(2) + "\n";
 }
 
-void check_policy_spec(const PolicySpec& s, const std::string& source) {
-  const auto fail = [&](const std::string& message) { throw Error(source + ": " + message); };
-  if (s.skills.empty()) fail("key 'skills' must name a skill model");
+void check_policy_spec(const PolicySpec& s, const std::string& source,
+                       const std::function<std::string(const std::string& key)>& name_of) {
+  const auto fail = [&](const std::string& message) { throw Error(source.empty() ? message : source + ": " + message); };
+  const auto k = [&](const std::string& key) { return name_of ? name_of(key) : "key '" + key + "'"; };
+  if (s.skills.empty()) fail(k("skills") + " must name a skill model");
   if (s.lookup == LookupDistance::Learned && s.distance_model.empty() && s.z_from != SkillSource::StatePrior)
-    fail("key 'lookup' learned needs key 'distance_model' (a model from fist train distance)");
-  if (s.lookup_dims < 0) fail("key 'lookup_dims' must be at least 0, got " + std::to_string(s.lookup_dims));
+    fail(k("lookup") + " learned needs " + k("distance_model") + " (a model from fist train distance)");
+  if (s.lookup_dims < 0) fail(k("lookup_dims") + " must be at least 0, got " + std::to_string(s.lookup_dims));
   if (s.lookup_dims != 0 && s.lookup != LookupDistance::Euclidean)
-    fail("key 'lookup_dims' needs key 'lookup' euclidean");
-  if (s.reselect_every < 1) fail("key 'reselect_every' must be at least 1, got " + std::to_string(s.reselect_every));
-  if (s.horizon < 0) fail("key 'horizon' must be at least 0 (0: the skill model's), got " + std::to_string(s.horizon));
-  if (s.first_demos < 0) fail("key 'first_demos' must be at least 0 (0: all), got " + std::to_string(s.first_demos));
+    fail(k("lookup_dims") + " needs " + k("lookup") + " euclidean");
+  if (s.reselect_every < 1) fail(k("reselect_every") + " must be at least 1, got " + std::to_string(s.reselect_every));
+  if (s.horizon < 0) fail(k("horizon") + " must be at least 0 (0: the skill model's), got " + std::to_string(s.horizon));
+  if (s.first_demos < 0) fail(k("first_demos") + " must be at least 0 (0: all), got " + std::to_string(s.first_demos));
   if (!s.plan) return;
   const PlanSpec& p = *s.plan;
-  if (s.z_from != SkillSource::InverseLookahead) fail("key 'plan' needs key 'z_from' inverse (the plan feeds targets)");
-  if (p.data.empty()) fail("key 'plan.data' must name the offline data the plan is built over");
+  if (s.z_from != SkillSource::InverseLookahead) fail(k("plan") + " needs " + k("z_from") + " inverse (the plan feeds targets)");
+  if (p.data.empty()) fail(k("plan.data") + " must name the offline data the plan is built over");
   if (p.distance == LookupDistance::Learned && s.distance_model.empty())
-    fail("key 'plan.distance' learned needs key 'distance_model'");
-  if (p.dims < 0) fail("key 'plan.dims' must be at least 0, got " + std::to_string(p.dims));
-  if (p.dims != 0 && p.distance != LookupDistance::Euclidean) fail("key 'plan.dims' needs key 'plan.distance' euclidean");
-  if (p.nodes < 0) fail("key 'plan.nodes' must be at least 0 (0: every data state H apart), got " + std::to_string(p.nodes));
-  if (p.link_steps < 1) fail("key 'plan.link_steps' must be at least 1, got " + std::to_string(p.link_steps));
-  if (!(p.ahead > 0)) fail("key 'plan.ahead' must be above 0");
-  if (!(p.near >= 0)) fail("key 'plan.near' must be at least 0");
-  if (p.leave >= 0 && !(p.leave >= p.near)) fail("key 'plan.leave' must be at least key 'plan.near' (or negative: the same)");
+    fail(k("plan.distance") + " learned needs " + k("distance_model"));
+  if (p.dims < 0) fail(k("plan.dims") + " must be at least 0, got " + std::to_string(p.dims));
+  if (p.dims != 0 && p.distance != LookupDistance::Euclidean) fail(k("plan.dims") + " needs " + k("plan.distance") + " euclidean");
+  if (p.nodes < 0) fail(k("plan.nodes") + " must be at least 0 (0: every data state H apart), got " + std::to_string(p.nodes));
+  if (p.link_steps < 1) fail(k("plan.link_steps") + " must be at least 1, got " + std::to_string(p.link_steps));
+  if (!(p.ahead > 0)) fail(k("plan.ahead") + " must be above 0");
+  if (!(p.near >= 0)) fail(k("plan.near") + " must be at least 0");
+  if (p.leave >= 0 && !(p.leave >= p.near))
+    fail(k("plan.leave") + " must be at least " + k("plan.near") + " (or negative: the same)");
   if (p.lead < 0 || (p.lead > 0 && p.distance != LookupDistance::Euclidean))
-    fail("key 'plan.lead' must be 0, or above 0 with key 'plan.distance' euclidean");
+    fail(k("plan.lead") + " must be 0, or above 0 with " + k("plan.distance") + " euclidean");
 }
 
 PolicySpec policy_spec_from_json(const std::string& text, const std::string& source) {

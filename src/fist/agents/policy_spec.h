@@ -6,6 +6,7 @@
 // `fist evaluate <task> --policy policy.json` rebuilds that policy (agents/build_policy.h).
 #include <cstdint>
 #include <optional>
+#include <functional>
 #include <string>
 
 #include "fist/runtime/fist_policy.h"
@@ -53,7 +54,10 @@ std::string to_json(const PolicySpec& spec);
 PolicySpec policy_spec_from_json(const std::string& text, const std::string& source);
 PolicySpec read_policy_spec(const std::string& path);
 // Throws fist::Error naming `source` and the key when settings contradict each other (a learned
-// look-up without a distance model, look-up dims with the learned distance, ...).
-void check_policy_spec(const PolicySpec& spec, const std::string& source);
+// look-up without a distance model, look-up dims with the learned distance, ...). `name_of` says
+// what a key is called in the message (default "key 'lookup_dims'"; the command line's flags for a
+// policy given by them); an empty `source` is left out.
+void check_policy_spec(const PolicySpec& spec, const std::string& source,
+                       const std::function<std::string(const std::string& key)>& name_of = {});
 
 }  // namespace fist

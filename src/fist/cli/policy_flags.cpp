@@ -1,5 +1,7 @@
 #include "fist/cli/policy_flags.h"
 
+#include <functional>
+
 #include "fist/common/error.h"
 
 namespace fist::cli {
@@ -48,12 +50,22 @@ void add_plan_options(Args& args) {
 }
 
 std::string flag_of(const std::string& key) {
-  if (key == "skills") return "--skills";
-  if (key == "distance_model") return "--distance-model";
-  if (key == "plan.data") return "--plan-data";
-  if (key == "plan.skills") return "--plan-skills";
-  return key;
+  // The flags whose names are not the key's spelled with dashes.
+  if (key == "reselect_every") return "--reselect";
+  if (key == "sample_z") return "--mean-z";
+  if (key == "plan.progress_lookup") return "--plan-lookup";
+  if (key == "plan") return "--plan-data";
+  if (key == "first_demos") return "key 'first_demos'";  // a spec key without a flag
+  std::string flag = "--" + key;
+  for (char& c : flag)
+    if (c == '_' || c == '.') c = '-';
+  return flag;
 }
+
+namespace {
+// FIST from anywhere's --plan-* flags, each applied where `use` says.
+void with_plan_flags(PolicySpec& spec, const Args& args, const std::function<bool(const char*)>& use);
+}  // namespace
 
 PolicySpec with_policy_flags(PolicySpec spec, const Args& args, bool only_given, bool plan_flags) {
   const auto use = [&](const char* flag) { return !only_given || args.given(flag); };
@@ -81,20 +93,26 @@ PolicySpec with_policy_flags(PolicySpec spec, const Args& args, bool only_given,
   if (use("reselect")) spec.reselect_every = static_cast<int>(args.integer("reselect"));
   if (args.is_set("mean-z")) spec.sample_z = false;
   if (args.is_set("half-weights")) spec.half_weights = true;
+  if (plan_flags) with_plan_flags(spec, args, use);
+  // A policy given by flags alone is checked as a spec is, its errors naming the flags.
   if (!only_given) {
-    if (spec.lookup_dims != 0 && spec.lookup != LookupDistance::Euclidean)
-      throw UsageError("--lookup-dims needs --lookup euclidean (got --lookup " + args.str("lookup") + ")");
-    if (spec.lookup == LookupDistance::Learned && spec.z_from != SkillSource::StatePrior && spec.distance_model.empty())
-      throw UsageError("--lookup learned needs --distance-model MODEL");
+    try {
+      check_policy_spec(spec, "", flag_of);
+    } catch (const Error& e) {
+      throw UsageError(e.what());
+    }
   }
+  return spec;
+}
 
-  if (!plan_flags) return spec;
+namespace {
+void with_plan_flags(PolicySpec& spec, const Args& args, const std::function<bool(const char*)>& use) {
   // FIST from anywhere: a plan over --plan-data.
   if (use("plan-data") && !args.str("plan-data").empty()) {
     if (!spec.plan) spec.plan = PlanSpec{};
     spec.plan->data = args.str("plan-data");
   }
-  if (!spec.plan) return spec;
+  if (!spec.plan) return;
   PlanSpec& p = *spec.plan;
   if (use("plan-distance")) {
     if (args.str("plan-distance") != "euclidean" && args.str("plan-distance") != "learned")
@@ -128,15 +146,8 @@ PolicySpec with_policy_flags(PolicySpec spec, const Args& args, bool only_given,
   }
   if (use("plan-lead")) p.lead = args.number("plan-lead");
   if (use("plan-lead-max")) p.lead_max = args.number("plan-lead-max");
-  if (!only_given) {
-    if (p.dims != 0 && p.distance != LookupDistance::Euclidean)
-      throw UsageError("--plan-dims needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
-    if (p.distance == LookupDistance::Learned && spec.distance_model.empty())
-      throw UsageError("--plan-distance learned needs --distance-model MODEL");
-    if (p.lead > 0 && p.distance != LookupDistance::Euclidean)
-      throw UsageError("--plan-lead needs --plan-distance euclidean (got --plan-distance " + args.str("plan-distance") + ")");
-  }
-  return spec;
 }
+
+}  // namespace
 
 }  // namespace fist::cli

@@ -13,11 +13,13 @@ void add_policy_options(Args& args);
 void add_plan_options(Args& args);
 
 // `spec` with the policy flags applied: every one (a policy given by flags), or only those given
-// on the command line (overrides of a --policy file). Checks each value as it is read. With
-// `plan_flags`, the --plan-* options too (add_plan_options).
+// on the command line (overrides of a --policy file). Checks each value as it is read, and a
+// policy given by flags alone as a whole (check_policy_spec, its errors naming the flags; a
+// UsageError). With `plan_flags`, the --plan-* options too (add_plan_options).
 PolicySpec with_policy_flags(PolicySpec spec, const Args& args, bool only_given, bool plan_flags = true);
 
-// The flag of a policy spec's key, for errors about a policy given by flags.
+// The flag of a policy spec's key ("plan.dims" -> "--plan-dims"), for errors about a policy given
+// by flags.
 std::string flag_of(const std::string& key);
 
 }  // namespace fist::cli

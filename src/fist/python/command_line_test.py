@@ -72,6 +72,21 @@ def test_usage_errors_exit_2_and_runtime_errors_1(fist_run, tmp_path):
     assert done.returncode == 1 and "missing.h5" in done.stderr, done.stderr
 
 
+def test_policy_flags_that_contradict_each_other_are_named_as_flags(fist_run, tmp_path, pointmaze):
+    base = ["evaluate", "pointmaze", "--skills", pointmaze["skills"], "--demos", pointmaze["demos"], "--out", tmp_path]
+    for extra, message in ((["--lookup", "learned"], "--lookup learned needs --distance-model"),
+                           (["--lookup-dims", 2, "--distance-model", pointmaze["distance"]],
+                            "--lookup-dims needs --lookup euclidean"),
+                           (["--lookup", "euclidean", "--plan-data", pointmaze["data"], "--z-from", "prior"],
+                            "--plan-data needs --z-from inverse"),
+                           (["--lookup", "euclidean", "--plan-data", pointmaze["data"], "--plan-dims", 2,
+                             "--plan-distance", "learned", "--distance-model", pointmaze["distance"]],
+                            "--plan-dims needs --plan-distance euclidean")):
+        done = fist_run(*base, *extra)
+        assert done.returncode == 2 and message in done.stderr, (extra, done.stderr)
+        assert "key '" not in done.stderr, done.stderr
+
+
 def test_an_unwritable_out_is_refused_before_the_evaluation(fist_run, pointmaze):
     done = fist_run("evaluate", "pointmaze", "--oracle", "--demos", pointmaze["demos"], "--out", "/proc/fist-out",
                     "--starts", 1, "--runs", 1)
