@@ -511,7 +511,7 @@ struct MinariPlan {
   std::string dataset_id;
   bool resolved = false;
   std::vector<std::string> leaves;       // the leaves the chosen keys stand for, in column order
-  std::vector<ObservationPart> parts;    // one per chosen key
+  std::vector<size_t> leaves_per_key;    // how many of them each chosen key stands for
 };
 
 // Fixes the leaves to read from the first episode's observation group.
@@ -535,7 +535,7 @@ void resolve_observation_keys(hid_t observations, const std::string& group_key, 
       if (!seen.insert(leaf).second)
         throw Error(path + ": observation key '" + key + "' repeats '" + leaf + "', chosen already");
     plan.leaves.insert(plan.leaves.end(), leaves.begin(), leaves.end());
-    plan.parts.push_back({key, 0});
+    plan.leaves_per_key.push_back(leaves.size());
   }
   plan.chosen_keys = keys;
   plan.resolved = true;
@@ -580,11 +580,12 @@ Array2D read_episode_observations(hid_t episode, const std::string& episode_key,
     check_rows(columns.back(), leaf_key);
   }
   // Widths per chosen key, in the order chosen.
-  *parts = plan.parts;
+  parts->clear();
   size_t next = 0;
-  for (size_t k = 0; k < plan.parts.size(); ++k)
-    for (size_t n = leaves_of_key(plan.chosen_keys[k], plan.leaves).size(); n > 0; --n)
-      (*parts)[k].columns += columns[next++].cols;
+  for (size_t k = 0; k < plan.chosen_keys.size(); ++k) {
+    parts->push_back({plan.chosen_keys[k], 0});
+    for (size_t n = plan.leaves_per_key[k]; n > 0; --n) parts->back().columns += columns[next++].cols;
+  }
   int64_t width = 0;
   for (const auto& c : columns) width += c.cols;
   Array2D m(steps + 1, width);

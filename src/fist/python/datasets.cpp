@@ -176,15 +176,15 @@ void bind_datasets(py::module_& m) {
       "read_dataset",
       [](const py::object& path, bool load_infos, const std::optional<std::vector<std::string>>& observation_keys) {
         const std::string p = path_text(path);
+        ReadOptions o;
+        o.load_infos = load_infos;
+        if (observation_keys) {
+          if (observation_keys->empty()) throw py::value_error(p + ": observation_keys is empty; name at least one key");
+          o.observation_keys = *observation_keys;
+        }
         Dataset d;
         {
           py::gil_scoped_release release;
-          ReadOptions o;
-          o.load_infos = load_infos;
-          if (observation_keys) {
-            if (observation_keys->empty()) throw py::value_error(p + ": observation_keys is empty; name at least one key");
-            o.observation_keys = *observation_keys;
-          }
           d = read_dataset(p, o);
         }
         return dataset_to_dict(d);
