@@ -63,9 +63,14 @@ std::string check_finetune(const std::string& finetune) {
 // The experiment the flags describe (every variant's but for o.variant).
 ReproductionOptions options_from_flags(const Task& task, const Args& args) {
   ReproductionOptions o;
-  std::map<std::string, std::string> data_options;
+  std::map<std::string, double> data_options;
   for (const auto& option : task.data_options())
-    if (!args.str(option.name).empty()) data_options[option.name] = args.str(option.name);
+    if (!args.str(option.name).empty())
+      try {
+        data_options[option.name] = parse_data_option(option, args.str(option.name), "--" + option.name);
+      } catch (const Error& e) {
+        throw UsageError(e.what());
+      }
   o.budget = with_data_options(task.budget(args.str("budget")), data_options);
   o.work_dir = args.str("work-dir") + "/" + o.budget.name;
   o.seed = args.seed("seed");
@@ -75,6 +80,9 @@ ReproductionOptions options_from_flags(const Task& task, const Args& args) {
   o.progress = !args.is_set("quiet");
   o.methods = parse_method_list(task_method_list(task), args.str("methods"));
   o.seeds = static_cast<int>(args.integer("seeds"));
+  o.seed_set = args.str("seed-set");
+  if (o.seed_set != "dev" && o.seed_set != "heldout")
+    throw UsageError("--seed-set must be dev or heldout, got '" + o.seed_set + "'");
   o.demos_file = args.str("demos");
   o.jobs = static_cast<int>(args.integer("jobs"));
   if (o.seeds < 1) throw UsageError("--seeds must be at least 1, got " + args.str("seeds"));
@@ -117,6 +125,10 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
       .option("methods", "fist", "comma-separated methods, or all (what each is: docs/methods.md, fist methods). " +
                                      methods_by_origin(task))
       .option("seeds", "3", "seeds per method (fine-tuning, method training, evaluation); data and pretraining shared")
+      .option("seed-set", "dev",
+              "dev: seeds --seed, --seed + 1, ... (those the methods were designed on); heldout: --seed + 100, ... "
+              "(never used to choose anything), results in <" + kind + ">/heldout beside the shared stages",
+              "dev|heldout")
       .option("starts", "", "start states a drawn protocol draws per evaluation seed (default: the budget's)")
       .option("runs", "", "runs of every start (default: the budget's)")
       .option("demos", "", "a demo file of your own (D4RL layout) instead of the generated demos; one " + kind + " only")
@@ -144,7 +156,7 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
   if (!args.str("experiment").empty()) {
     // The experiment's file holds every setting that decides the results.
     std::vector<std::string> flags = {kind,    "budget", "work-dir", "seed",   "threads", "finetune", "finetune-epochs",
-                                      "methods", "seeds", "starts",  "runs",   "demos"};
+                                      "methods", "seeds", "seed-set", "starts",  "runs",   "demos"};
     for (const auto& option : task.data_options()) flags.push_back(option.name);
     for (const auto& flag : flags)
       if (args.given(flag))
@@ -188,7 +200,7 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
   if (!o.worker_seeds.empty()) return results;  // the process that started this worker reports
   const std::string md = results_markdown(task, results, with_finetune_epochs(o.budget, o.finetune_epochs));
   // results_<variant>_finetune-inverse_finetune-epochs-50.md: the results directory's own suffix.
-  std::string setting = results_dir("", o.finetune, o.finetune_epochs);
+  std::string setting = results_dir("", o.finetune, o.finetune_epochs, o.seed_set);
   std::replace(setting.begin(), setting.end(), '/', '_');
   const std::string path =
       o.work_dir + "/results_" + (variants.size() == 1 ? variants.front() : args.str(kind)) + setting + ".md";
@@ -196,6 +208,9 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
   std::printf("%s\nwritten to %s (per-%s details: result.json and <method>/seed<k>/eval*.json|csv, rollouts*.png in "
               "%s/<%s>/)\n",
               md.c_str(), path.c_str(), kind.c_str(), o.work_dir.c_str(), kind.c_str());
+  // A rerun that prints the same digests made the same numbers, to the bit (results.h).
+  for (const auto& r : results)
+    std::printf("numbers digest of %s/result.json: %s\n", r.directory.c_str(), numbers_digest(result_json(r)).c_str());
   return results;
 }
 
@@ -221,6 +236,7 @@ int report_task(const Task& task, const Argv& argv) {
       .option(kind + "s", "", "comma-separated " + kind + "s to report (default: every " + kind + " with a result.json)")
       .option("finetune", "all", "which runs to report: those of --finetune all (the paper) or inverse")
       .option("finetune-epochs", "", "which runs to report: those of this --finetune-epochs (default: the budget's)")
+      .option("seed-set", "dev", "which runs to report: those of this --seed-set", "dev|heldout")
       .flag("mixed-versions", "put results of different code versions on one page (each named there); without it "
                               "they are refused");
   if (!args.parse(argv)) return 0;
@@ -229,11 +245,14 @@ int report_task(const Task& task, const Argv& argv) {
   const Budget budget = with_finetune_epochs(budget_named, finetune_epochs);
   const std::string dir = args.str("work-dir") + "/" + budget.name;
   const std::string finetune = check_finetune(args.str("finetune"));
+  const std::string seed_set = args.str("seed-set");
+  if (seed_set != "dev" && seed_set != "heldout")
+    throw UsageError("--seed-set must be dev or heldout, got '" + seed_set + "'");
   const std::string out =
-      args.str("out-dir").empty() ? results_dir(dir, finetune, finetune_epochs) : args.str("out-dir");
+      args.str("out-dir").empty() ? results_dir(dir, finetune, finetune_epochs, seed_set) : args.str("out-dir");
   std::vector<std::string> chosen;
   for (const auto& name : split_list(args.str(kind + "s"))) chosen.push_back(task.variant_named(name));
-  const auto results = read_results(task, dir, chosen, finetune, finetune_epochs);
+  const auto results = read_results(task, dir, chosen, finetune, finetune_epochs, seed_set);
   check_code_versions(results, args.is_set("mixed-versions"), dir);
   std::filesystem::create_directories(out);
   render_report_png(task, results, args.str("starts"), out + "/results.png");

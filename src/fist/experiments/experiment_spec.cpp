@@ -1,5 +1,7 @@
 #include "fist/experiments/experiment_spec.h"
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "fist/common/error.h"
@@ -45,9 +47,15 @@ void read_budget(const Json& j, const std::string& source, Budget& b) {
     if (!options->is_object()) r.fail(r.quoted("data_options"), "must be an object of option names and values");
     b.data_options.clear();
     for (const auto& [name, value] : options->items()) {
-      if (!value.is_string())
-        r.fail("key 'budget.data_options." + name + "'", "must be a string, got " + value.dump());
-      b.data_options[name] = value.get<std::string>();
+      // A number; experiment files written before the options were typed hold its text.
+      if (value.is_number()) {
+        b.data_options[name] = value.get<double>();
+      } else if (value.is_string()) {
+        b.data_options[name] = parse_data_option({name, "", -HUGE_VAL}, value.get<std::string>(),
+                                                 source + ": key 'budget.data_options." + name + "'");
+      } else {
+        r.fail("key 'budget.data_options." + name + "'", "must be a number, got " + value.dump());
+      }
     }
   }
   r.finish();
@@ -68,6 +76,7 @@ std::string experiment_json(const Task& task, const ReproductionOptions& o) {
   j["progress"] = o.progress;
   j["methods"] = o.methods;
   j["seeds"] = o.seeds;
+  j["seed_set"] = o.seed_set;
   j["demos_file"] = o.demos_file;
   j["jobs"] = o.jobs;
   return j.dump(2) + "\n";
@@ -103,9 +112,16 @@ ReproductionOptions experiment_from_json(const Task& task, const std::string& te
     }
   }
   r.integer("seeds", o.seeds);
+  r.string("seed_set", o.seed_set);
   r.string("demos_file", o.demos_file);
   r.integer("jobs", o.jobs);
   r.finish();
+  check_data_options(task, o.budget.data_options, source + ": key 'budget.data_options'");
+  try {
+    first_seed_of(o.seed_set, o.seed);
+  } catch (const Error& e) {
+    throw Error(source + ": key 'seed_set': " + e.what());
+  }
   task.check_variant(o.variant);
   for (const auto& m : o.methods) find_method(task_method_list(task), m);
   return o;

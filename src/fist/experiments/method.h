@@ -15,6 +15,7 @@
 #include "fist/runtime/batch_policy.h"
 #include "fist/agents/policy_spec.h"
 #include "fist/data/dataset.h"
+#include "fist/experiments/stage_recipe.h"
 #include "fist/training/training_config.h"
 
 namespace fist {
@@ -34,10 +35,6 @@ class MethodContext {
   virtual const Dataset& demos() const = 0;  // the demos
   virtual uint64_t base_seed() const = 0;    // the seed of the shared stages (data, demos, pretraining)
   virtual uint64_t seed() const = 0;         // this run's seed (fine-tuning, method training)
-  // What identifies the offline data and the demos (their settings, or a user file's hash): the
-  // parents of a method's own pretraining and fine-tuning stages.
-  virtual const std::string& data_key() const = 0;
-  virtual const std::string& demos_key() const = 0;
   // Skill model pretrained on the data (FIST's inverse model and SPiRL's prior beside each other),
   // and the same fine-tuned on the demos with this seed.
   virtual const TrainingResult& pretrained_skills() = 0;
@@ -54,16 +51,10 @@ class MethodContext {
   // `max_batch` episodes. The spec as built is recorded as this seed's policy.json, which
   // `fist evaluate <task> --policy` rebuilds.
   virtual std::unique_ptr<BatchPolicy> skill_policy(PolicySpec spec, int64_t max_batch) = 0;
-  // A method-specific stage: `train` runs (timed, with a progress header) unless its result is cached.
-  virtual TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) = 0;
-  // A stage directory for `kind` (e.g. "bc") keyed by the hash of `settings_json` and `parent`.
-  virtual std::string stage_dir(const std::string& kind, const std::string& settings_json,
-                                const std::string& parent = "") const = 0;
-  // A fine-tuning stage's directory: keyed by its settings, the model it starts from and the demos.
-  std::string finetune_stage_dir(const std::string& kind, const std::string& settings_json,
-                                 const std::string& start_model) const {
-    return stage_dir(kind, settings_json, start_model + "|" + demos_key());
-  }
+  // A stage of the method's own, trained (timed, with a progress header) unless its result is
+  // cached: `train` trains it into `dir`, the directory its recipe's key names (stage_recipe.h).
+  virtual TrainingResult stage(const std::string& name, const StageRecipe& recipe,
+                               const std::function<TrainingResult(const std::string& dir)>& train) = 0;
 };
 
 // A stage every seed of a method shares (trained once, on the base seed), named so that the methods

@@ -216,14 +216,14 @@ std::string results_markdown(const Task& task, const std::vector<VariantResult>&
 
 std::vector<VariantResult> read_results(const Task& task, const std::string& budget_dir,
                                         const std::vector<std::string>& variants, const std::string& finetune,
-                                        int finetune_epochs) {
+                                        int finetune_epochs, const std::string& seed_set) {
   std::vector<std::string> order;
   for (const auto& m : task_method_list(task)) order.push_back(m.name);
   std::vector<VariantResult> results;
-  const std::string again = " (run fist reproduce " + task.name() + results_options(finetune, finetune_epochs) + " first)";
+  const std::string again = " (run fist reproduce " + task.name() + results_options(finetune, finetune_epochs, seed_set) + " first)";
   for (const auto& variant : variants.empty() ? task.variants() : variants) {
     task.check_variant(variant);
-    const std::string path = results_dir(budget_dir + "/" + variant, finetune, finetune_epochs) + "/result.json";
+    const std::string path = results_dir(budget_dir + "/" + variant, finetune, finetune_epochs, seed_set) + "/result.json";
     if (!std::filesystem::exists(path)) {
       if (variants.empty()) continue;
       throw Error(path + ": not found" + again);
@@ -231,7 +231,7 @@ std::vector<VariantResult> read_results(const Task& task, const std::string& bud
     results.push_back(read_result(task, order, path));
   }
   if (results.empty())
-    throw Error(budget_dir + ": no " + results_dir("<" + task.variant_kind() + ">", finetune, finetune_epochs) +
+    throw Error(budget_dir + ": no " + results_dir("<" + task.variant_kind() + ">", finetune, finetune_epochs, seed_set) +
                 "/result.json found" + again);
   return results;
 }
@@ -248,16 +248,16 @@ void check_code_versions(const std::vector<VariantResult>& results, bool allow_m
               ". Rerun the older ones with this build, or pass --mixed-versions to put them on one page, named there");
 }
 
-std::map<std::string, std::string> common_data_options(const std::vector<VariantResult>& results) {
-  std::map<std::string, std::string> options;
+std::map<std::string, double> common_data_options(const std::vector<VariantResult>& results) {
+  std::map<std::string, double> options;
   for (size_t i = 0; i < results.size(); ++i) {
     const auto these = data_options_of_settings(results[i].budget_settings);
     if (i == 0) {
       options = these;
     } else if (these != options) {
-      const auto text = [](const std::map<std::string, std::string>& o) {
+      const auto text = [](const std::map<std::string, double>& o) {
         std::string t;
-        for (const auto& [name, value] : o) t += (t.empty() ? "" : " ") + ("--" + name + " " + value);
+        for (const auto& [name, value] : o) t += (t.empty() ? "" : " ") + ("--" + name + " " + data_option_text(value));
         return t.empty() ? std::string("the default data") : t;
       };
       throw Error(results[i].directory + "/result.json was made on other data (" + text(these) + ") than " +
@@ -279,8 +279,13 @@ std::string report_markdown(const Task& task, const std::vector<VariantResult>& 
                    "` from the result.json files of `fist reproduce " + task.name() + " --budget " + budget.name +
                    results_options(results.front().finetune, budget.finetune_epochs == task.budget(budget.name).finetune_epochs
                                                                   ? 0
-                                                                  : static_cast<int>(budget.finetune_epochs)) +
+                                                                  : static_cast<int>(budget.finetune_epochs),
+                                   results.front().seed_set) +
                    "`.\n\n";
+  if (results.front().seed_set == "heldout")
+    md += "Held-out seeds: fine-tuning, the methods' own training and the evaluation starts ran on seeds " +
+          std::to_string(kHeldoutSeedOffset) + " and up, which no choice of a method or setting was made on; the data, "
+          "demos and pretraining are the development runs'.\n\n";
   if (results.front().finetune == "inverse")
     md += "Fine-tuning `inverse`: on the demos, only the skill priors (FIST's inverse model q(z | s_t, s_t+H), SPiRL's "
           "p(z | s)) are fine-tuned; the skill encoder and decoder keep their pretrained weights. BC and Goal-BC have "

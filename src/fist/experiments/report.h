@@ -18,7 +18,8 @@ namespace fist {
 // naming the file when one is missing or unreadable.
 std::vector<VariantResult> read_results(const Task& task, const std::string& budget_dir,
                                         const std::vector<std::string>& variants = {},
-                                        const std::string& finetune = "all", int finetune_epochs = 0);
+                                        const std::string& finetune = "all", int finetune_epochs = 0,
+                                        const std::string& seed_set = "dev");
 
 // Throws fist::Error naming the versions (and a method each made) when `results` come from more
 // than one code version (results.h, code_versions), unless `allow_mixed`: one page, one code.
@@ -27,7 +28,7 @@ void check_code_versions(const std::vector<VariantResult>& results, bool allow_m
 
 // The data options (`fist reproduce --data-...`) every one of `results` was made with. Throws
 // fist::Error naming two result files when they differ: one page describes one data set.
-std::map<std::string, std::string> common_data_options(const std::vector<VariantResult>& results);
+std::map<std::string, double> common_data_options(const std::vector<VariantResult>& results);
 
 // The page's markdown; `png_name` is the picture's file name as the page links it, `protocol` the
 // protocol the chart shows.

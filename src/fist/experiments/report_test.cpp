@@ -111,11 +111,14 @@ TEST(BudgetSettings, RecordTheDataOptionsOnlyWhenGivenAndReadThemBack) {
   EXPECT_EQ(none.find("data_options"), std::string::npos) << none;
   EXPECT_TRUE(data_options_of_settings(none).empty());
   EXPECT_TRUE(data_options_of_settings("").empty());  // a file older than the settings
-  const Budget noisy = with_data_options(b, {{"data-start-noise", "0.25"}});
+  const Budget noisy = with_data_options(b, {{"data-start-noise", 0.25}});
   EXPECT_EQ(noisy.data, "25 episodes per combination, --data-start-noise 0.25");
   const std::string settings = budget_settings_json(noisy);
   EXPECT_NE(settings, none);
-  EXPECT_EQ(data_options_of_settings(settings), (std::map<std::string, std::string>{{"data-start-noise", "0.25"}}));
+  EXPECT_EQ(data_options_of_settings(settings), (std::map<std::string, double>{{"data-start-noise", 0.25}}));
+  // Files before the options were typed held the value's text.
+  EXPECT_EQ(data_options_of_settings(R"({"data_options": {"data-start-noise": "0.25"}})"),
+            (std::map<std::string, double>{{"data-start-noise", 0.25}}));
 }
 
 // The page `fist report` writes names the data options the results were made with, as the one
@@ -125,9 +128,9 @@ TEST(Report, NamesTheDataTheResultsWereMadeOnAndRefusesTwoDataSets) {
   const Budget budget = task->budget("quick");
   VariantResult a = left_with({method("fist", 300, 0, 1.0)});
   a.directory = "runs/a/quick/left";
-  a.budget_settings = budget_settings_json(with_data_options(budget, {{"data-noise", "0.1"}}));
+  a.budget_settings = budget_settings_json(with_data_options(budget, {{"data-noise", 0.1}}));
   const auto options = common_data_options({a, a});
-  EXPECT_EQ(options, (std::map<std::string, std::string>{{"data-noise", "0.1"}}));
+  EXPECT_EQ(options, (std::map<std::string, double>{{"data-noise", 0.1}}));
   const std::string md = report_markdown(*task, {a}, with_data_options(budget, options), "r.png", "replay");
   EXPECT_NE(md.find(std::to_string(budget.transitions) + " offline transitions, --data-noise 0.1"), std::string::npos)
       << md;

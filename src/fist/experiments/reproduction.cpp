@@ -45,13 +45,20 @@ void merge_earlier_methods(const Task& task, const std::vector<std::string>& ord
     const auto previous = nlohmann::json::parse(read_text_file(path));
     // The budget by its numbers as well as its name: a budget whose steps or epochs changed between
     // builds trains other models.
-    const std::string previous_budget = previous.contains("budget_settings") ? previous["budget_settings"].dump() : "";
+    // Data options as numbers: files before they were typed hold each value's text.
+    std::string previous_budget;
+    if (previous.contains("budget_settings")) {
+      nlohmann::json settings = previous["budget_settings"];
+      if (settings.contains("data_options")) settings["data_options"] = data_options_of_settings(settings.dump());
+      previous_budget = settings.dump();
+    }
     // And by what the methods trained on: regenerated data (a new generator version) or other
     // demos make other results.
     const std::string previous_inputs = previous.contains("inputs") ? previous["inputs"].dump() : "";
     if (previous.value("budget", "") == result.budget && previous_budget == result.budget_settings &&
         previous_inputs == result.inputs &&
-        previous.value("seed", uint64_t{0}) == result.seed && previous.value("finetune", "all") == result.finetune &&
+        previous.value("seed", uint64_t{0}) == result.seed && previous.value("seed_set", "dev") == result.seed_set &&
+        previous.value("finetune", "all") == result.finetune &&
         previous.value("task", "") == result.task) {
       const VariantResult earlier = read_result(task, order, path);
       for (const auto& m : earlier.methods)
@@ -85,9 +92,18 @@ std::string seed_list(const std::vector<uint64_t>& seeds) {
   return s;
 }
 
-std::string results_dir(const std::string& variant_dir, const std::string& finetune, int finetune_epochs) {
+uint64_t first_seed_of(const std::string& seed_set, uint64_t seed) {
+  if (seed_set == "dev") return seed;
+  if (seed_set == "heldout") return seed + kHeldoutSeedOffset;
+  throw Error("unknown seed set '" + seed_set + "' (expected dev or heldout)");
+}
+
+std::string results_dir(const std::string& variant_dir, const std::string& finetune, int finetune_epochs,
+                        const std::string& seed_set) {
+  first_seed_of(seed_set, 0);  // checked
   return (finetune == "all" ? variant_dir : variant_dir + "/finetune-" + finetune) +
-         (finetune_epochs > 0 ? "/finetune-epochs-" + std::to_string(finetune_epochs) : std::string());
+         (finetune_epochs > 0 ? "/finetune-epochs-" + std::to_string(finetune_epochs) : std::string()) +
+         (seed_set == "dev" ? std::string() : "/" + seed_set);
 }
 
 Budget with_finetune_epochs(Budget budget, int finetune_epochs) {
@@ -95,9 +111,10 @@ Budget with_finetune_epochs(Budget budget, int finetune_epochs) {
   return budget;
 }
 
-std::string results_options(const std::string& finetune, int finetune_epochs) {
+std::string results_options(const std::string& finetune, int finetune_epochs, const std::string& seed_set) {
   return (finetune == "all" ? std::string() : " --finetune " + finetune) +
-         (finetune_epochs > 0 ? " --finetune-epochs " + std::to_string(finetune_epochs) : std::string());
+         (finetune_epochs > 0 ? " --finetune-epochs " + std::to_string(finetune_epochs) : std::string()) +
+         (seed_set == "dev" ? std::string() : " --seed-set " + seed_set);
 }
 
 namespace {
@@ -154,6 +171,7 @@ class VariantPipeline {
   int64_t max_batch_ = 0;
   std::vector<PerStartTable> per_start_;
   nlohmann::json worker_rows_ = nlohmann::json::array();  // a worker's per-start means, for its parent
+  uint64_t first_seed_ = 0;  // of the seed set
   std::vector<uint64_t> seeds_, own_seeds_;
   std::vector<SeedWorker> workers_;
   std::string experiment_file_;  // the workers' experiment
@@ -179,7 +197,9 @@ VariantPipeline::VariantPipeline(const Task& task, const ReproductionOptions& op
   // shared data and pretraining; fine-tuning is keyed by the demos as always.
   user_demos_hash_ = o_.demos_file.empty() ? "" : file_fingerprint(o_.demos_file);
   user_demos_tag_ = o_.demos_file.empty() ? "" : "demos-" + user_demos_hash_.substr(0, 8);
-  out_dir_ = results_dir(user_demos_tag_.empty() ? dir_ : dir_ + "/" + user_demos_tag_, o_.finetune, o_.finetune_epochs);
+  first_seed_ = first_seed_of(o_.seed_set, o_.seed);
+  out_dir_ = results_dir(user_demos_tag_.empty() ? dir_ : dir_ + "/" + user_demos_tag_, o_.finetune, o_.finetune_epochs,
+                         o_.seed_set);
   fs::create_directories(out_dir_);
   result_path_ = out_dir_ + "/result.json";
   result_.task = task.name();
@@ -194,6 +214,7 @@ VariantPipeline::VariantPipeline(const Task& task, const ReproductionOptions& op
   result_.budget_settings = budget_settings_json(o_.budget);
   result_.finetune = o_.finetune;
   result_.seed = o_.seed;
+  result_.seed_set = o_.seed_set;
   result_.code = build_info_json().dump();
   result_.experiment = experiment_json(task, o_);
   per_start_.resize(protocols_.size());
@@ -274,14 +295,14 @@ Rollouts VariantPipeline::evaluate(BatchPolicy& policy, size_t p, uint64_t seed,
 // Per protocol, seed and start: the reference's and every method's per-start means.
 void VariantPipeline::add_per_start(size_t p, uint64_t seed, const std::string& who, const Rollouts& r) {
   const auto means = per_start_means(r, metrics_.size());
-  per_start_[p].add(seed, who, metric_names_, means, seed == o_.seed);
+  per_start_[p].add(seed, who, metric_names_, means, seed == first_seed_);
   if (is_worker_) worker_rows_.push_back({{"protocol", p}, {"method", who}, {"seed", seed}, {"means", means}});
 }
 
 // The seeds this process runs; with jobs, the others go to worker processes, started before the
 // reference policy's runs so that they train meanwhile.
 void VariantPipeline::choose_seeds() {
-  for (int k = 0; k < o_.seeds; ++k) seeds_.push_back(o_.seed + static_cast<uint64_t>(k));
+  for (int k = 0; k < o_.seeds; ++k) seeds_.push_back(first_seed_ + static_cast<uint64_t>(k));
   for (const uint64_t s : o_.worker_seeds)
     if (std::find(seeds_.begin(), seeds_.end(), s) == seeds_.end())
       throw Error(who_ + ": worker seed " + std::to_string(s) + " is not one of the run's seeds (" + seed_list(seeds_) +
@@ -427,7 +448,7 @@ void VariantPipeline::merge_workers() {
           if (row.at("method").get<std::string>() == name)
             per_start_.at(row.at("protocol").get<size_t>())
                 .add(row.at("seed").get<uint64_t>(), name, metric_names_,
-                     row.at("means").get<std::vector<std::vector<double>>>(), row.at("seed").get<uint64_t>() == o_.seed);
+                     row.at("means").get<std::vector<std::vector<double>>>(), row.at("seed").get<uint64_t>() == first_seed_);
     } catch (const nlohmann::json::exception& e) {
       throw Error(w.result_file + ": a worker's per-start rows are unreadable: " + e.what());
     }
@@ -440,7 +461,7 @@ void VariantPipeline::merge_workers() {
 // 3. The per-start table of every protocol: one row per seed and start, this run's methods.
 void VariantPipeline::write_per_start_tables() {
   for (size_t p = 0; p < protocols_.size(); ++p) {
-    const size_t state_size = starts_for(o_.seed)[p].empty() ? 0 : starts_for(o_.seed)[p].front().size();
+    const size_t state_size = starts_for(first_seed_)[p].empty() ? 0 : starts_for(first_seed_)[p].front().size();
     const std::string csv =
         per_start_[p].csv(state_size, [&](uint64_t seed) -> const std::vector<std::vector<double>>& { return starts_for(seed)[p]; });
     write_text_atomically(out_dir_ + "/per_start" + suffix_of(p) + ".csv", csv);
@@ -455,7 +476,7 @@ VariantResult VariantPipeline::run() {
   success_ = success_name.empty() ? metrics_.size() : metric_index(metrics_, success_name);
   for (size_t p = 0; p < protocols_.size(); ++p)
     max_batch_ = std::max<int64_t>(
-        max_batch_, static_cast<int64_t>(starts_for(o_.seed)[p].size()) * protocol_runs(protocols_[p], o_.budget));
+        max_batch_, static_cast<int64_t>(starts_for(first_seed_)[p].size()) * protocol_runs(protocols_[p], o_.budget));
   choose_seeds();
   run_reference();
   train_shared_stages();

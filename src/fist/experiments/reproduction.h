@@ -25,9 +25,10 @@ struct ReproductionOptions {
   int finetune_epochs = 0;
   bool progress = true;
   std::vector<std::string> methods = {"fist"};
-  // Seeds seed, seed+1, ...: each fine-tunes, trains the method's own models and evaluates anew;
-  // the data, demos and pretrained models are shared (seed `seed`).
+  // Seeds seed, seed+1, ... of the seed set: each fine-tunes, trains the method's own models and
+  // evaluates anew; the data, demos and pretrained models are shared (seed `seed`).
   int seeds = 1;
+  std::string seed_set = "dev";  // "dev" or "heldout" (first_seed_of)
   // A user's demo file (D4RL layout, checked by Task::check_demos) instead of the task's
   // generated demos; empty: generate them.
   std::string demos_file;
@@ -48,19 +49,29 @@ struct ReproductionOptions {
   std::string worker_result;
 };
 
+// The seed sets of the per-seed stages (fine-tuning, method training, evaluation starts), over the
+// same data, demos and pretraining (base seed `seed`): "dev", seeds seed, seed+1, ..., those this
+// project's methods and settings were chosen on; "heldout", seeds seed+100, seed+101, ..., never
+// used to choose anything, for the headline numbers. Held-out results go to <results dir>/heldout.
+inline constexpr uint64_t kHeldoutSeedOffset = 100;
+// The first seed of `seed_set` over base seed `seed`; throws fist::Error naming it when it is
+// neither "dev" nor "heldout".
+uint64_t first_seed_of(const std::string& seed_set, uint64_t seed);
+
 // Seeds as `--worker-seeds` reads them: "0,1,2".
 std::string seed_list(const std::vector<uint64_t>& seeds);
 
 // Where a variant's results go: <variant_dir> when every parameter is fine-tuned (the paper) for
 // the budget's epochs, <variant_dir>/finetune-<mode> for another mode, then /finetune-epochs-<N>
-// for other epochs (finetune_epochs > 0), so each setting keeps its results beside the stages
-// they share.
-std::string results_dir(const std::string& variant_dir, const std::string& finetune, int finetune_epochs = 0);
+// for other epochs (finetune_epochs > 0), then /heldout for the held-out seeds, so each setting
+// keeps its results beside the stages they share.
+std::string results_dir(const std::string& variant_dir, const std::string& finetune, int finetune_epochs = 0,
+                        const std::string& seed_set = "dev");
 // `budget` with its fine-tuning epochs replaced by `finetune_epochs` when that is set (> 0).
 Budget with_finetune_epochs(Budget budget, int finetune_epochs);
 // The `fist reproduce` options that pick those results (" --finetune inverse --finetune-epochs 50";
 // "" for the paper's way).
-std::string results_options(const std::string& finetune, int finetune_epochs = 0);
+std::string results_options(const std::string& finetune, int finetune_epochs = 0, const std::string& seed_set = "dev");
 
 // Runs the methods of `options` on one variant and writes <results dir>/result.json. Methods of an
 // earlier run in the same directory (same budget, seed and fine-tuning) that this run does not

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
 
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
+#include "fist/common/fingerprint.h"
 #include "fist/experiments/task.h"
 
 namespace fist {
@@ -96,11 +98,48 @@ std::string result_json(const VariantResult& r) {
                             {"metrics", r.metrics},     {"methods", methods},       {"reference", reference},
                             {"stages", stages},         {"wall_seconds", r.wall_seconds}};
   nlohmann::json out = j;
+  // Only when held out, so that the development seeds' files stay as they were.
+  if (r.seed_set != "dev") out["seed_set"] = r.seed_set;
   if (!r.budget_settings.empty()) out["budget_settings"] = nlohmann::json::parse(r.budget_settings);
   if (!r.inputs.empty()) out["inputs"] = nlohmann::json::parse(r.inputs);
   if (!r.code.empty()) out["code"] = nlohmann::json::parse(r.code);
   if (!r.experiment.empty()) out["experiment"] = nlohmann::json::parse(r.experiment);
   return out.dump(2) + "\n";
+}
+
+namespace {
+
+// Every number under `j`, in key order (nlohmann's objects are sorted), each with its path.
+void hash_numbers(const nlohmann::json& j, const std::string& path, uint64_t& hash) {
+  if (j.is_object()) {
+    for (const auto& [key, value] : j.items()) hash_numbers(value, path + "/" + key, hash);
+  } else if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i) hash_numbers(j[i], path + "/" + std::to_string(i), hash);
+  } else if (j.is_number() || j.is_boolean() || j.is_null()) {
+    // %.17g: the double's every bit; an integer as itself.
+    char text[40];
+    if (j.is_number_float()) std::snprintf(text, sizeof text, "%.17g", j.get<double>());
+    const std::string item = path + "=" + (j.is_number_float() ? std::string(text) : j.dump()) + "\n";
+    hash = fnv1a(item.data(), item.size(), hash);
+  }
+}
+
+}  // namespace
+
+std::string numbers_digest(const std::string& text) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(std::string("numbers_digest: not JSON: ") + e.what());
+  }
+  uint64_t hash = kFnv1aOffsetBasis;
+  if (j.contains("methods"))
+    for (const auto& [name, m] : j.at("methods").items())
+      for (const char* part : {"seeds", "across_seeds"})
+        if (m.contains(part)) hash_numbers(m.at(part), "methods/" + name + "/" + part, hash);
+  if (j.contains("reference")) hash_numbers(j.at("reference"), "reference", hash);
+  return hex64(hash);
 }
 
 VariantResult read_result(const Task& task, const std::vector<std::string>& order, const std::string& path) {
@@ -130,6 +169,7 @@ VariantResult read_result(const Task& task, const std::vector<std::string>& orde
     if (j.contains("code")) r.code = j.at("code").dump();
     if (j.contains("experiment")) r.experiment = j.at("experiment").dump();
     r.seed = j.at("seed").get<uint64_t>();
+    r.seed_set = j.value("seed_set", "dev");
     // The task's protocols and metrics, in its order; each must be in the file.
     const auto has = [](const nlohmann::json& list, const std::string& name) {
       return std::find(list.begin(), list.end(), name) != list.end();

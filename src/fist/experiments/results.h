@@ -60,6 +60,7 @@ struct VariantResult {
   // settings ("" in files older than it). Results of other data or demos are not merged.
   std::string inputs;
   uint64_t seed = 0;
+  std::string seed_set = "dev";  // the per-seed stages' seed set (reproduction.h, first_seed_of)
   // build_info_json of the fist that last wrote the file, as a JSON object ("" in older files).
   std::string code;
   // The experiment that last wrote it (experiments/experiment_spec.h), as a JSON object ("" in older files).
@@ -80,5 +81,12 @@ VariantResult read_result(const Task& task, const std::vector<std::string>& meth
 // The same from the file's parsed contents (`path` names it in errors and gives the directory).
 VariantResult read_result(const Task& task, const std::vector<std::string>& method_order, const nlohmann::json& contents,
                           const std::string& path);
+
+// The digest of result.json's numbers (16 hex digits): every number of its methods' results and of
+// the reference's, with where each sits, and nothing that differs between two runs of the same
+// numbers (times, code versions, paths, descriptions). Two runs that print the same digest made the
+// same numbers to the bit; `fist reproduce` prints it at the end. Throws fist::Error on text that
+// is not JSON.
+std::string numbers_digest(const std::string& result_json_text);
 
 }  // namespace fist

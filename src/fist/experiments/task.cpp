@@ -1,6 +1,9 @@
 #include "fist/experiments/task.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
@@ -23,20 +26,66 @@ std::string budget_settings_json(const Budget& b) {
   return j.dump();
 }
 
-Budget with_data_options(Budget budget, const std::map<std::string, std::string>& options) {
+std::string data_option_text(double value) {
+  char text[32];
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(text, sizeof text, "%.*g", precision, value);
+    if (std::strtod(text, nullptr) == value) break;
+  }
+  return text;
+}
+
+Budget with_data_options(Budget budget, const std::map<std::string, double>& options) {
   for (const auto& [name, value] : options) {
     budget.data_options[name] = value;
     if (budget.data.empty()) budget.data = std::to_string(budget.transitions) + " offline transitions";
-    budget.data += ", --" + name + " " + value;
+    budget.data += ", --" + name + " " + data_option_text(value);
   }
   return budget;
 }
 
-std::map<std::string, std::string> data_options_of_settings(const std::string& budget_settings) {
+std::map<std::string, double> data_options_of_settings(const std::string& budget_settings) {
   if (budget_settings.empty()) return {};
   const auto j = nlohmann::json::parse(budget_settings);
   if (!j.contains("data_options")) return {};
-  return j.at("data_options").get<std::map<std::string, std::string>>();
+  std::map<std::string, double> options;
+  for (const auto& [name, value] : j.at("data_options").items()) {
+    if (value.is_number()) {
+      options[name] = value.get<double>();
+      continue;
+    }
+    const std::string text = value.is_string() ? value.get<std::string>() : value.dump();
+    char* end = nullptr;
+    const double number = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end != '\0')
+      throw Error("budget_settings: data option '" + name + "' must be a number, got " + value.dump());
+    options[name] = number;
+  }
+  return options;
+}
+
+double parse_data_option(const DataOption& option, const std::string& text, const std::string& where) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !std::isfinite(value) || !(value >= option.min))
+    throw Error(where + " must be a number >= " + data_option_text(option.min) + ", got '" + text + "'");
+  return value;
+}
+
+void check_data_options(const Task& task, const std::map<std::string, double>& options, const std::string& where) {
+  const auto declared = task.data_options();
+  for (const auto& [name, value] : options) {
+    const auto it = std::find_if(declared.begin(), declared.end(), [&](const DataOption& o) { return o.name == name; });
+    if (it == declared.end()) {
+      std::string known;
+      for (const auto& o : declared) known += (known.empty() ? "" : ", ") + o.name;
+      throw Error(where + ": unknown " + task.title() + " data option '" + name + "' (" +
+                  (known.empty() ? std::string("the task has none") : "expected " + known) + ")");
+    }
+    if (!std::isfinite(value) || !(value >= it->min))
+      throw Error(where + ": data option '" + name + "' must be a number >= " + data_option_text(it->min) + ", got " +
+                  data_option_text(value));
+  }
 }
 
 void Task::check_variant(const std::string& variant) const {

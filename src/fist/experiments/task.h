@@ -38,9 +38,10 @@ struct Budget {
   int64_t distance_finetune_steps = 0;
   int eval_starts = 50, eval_runs = 5;  // a drawn protocol's starts per evaluation seed; runs of each start
   int max_steps = 2000;               // episode cap
-  // Values of the task's data options (Task::data_options) given to `fist reproduce`; a setting
-  // left out keeps the task's default. They reach data_settings and generate_data.
-  std::map<std::string, std::string> data_options;
+  // Values of the task's data options (Task::data_options) given to `fist reproduce`, checked
+  // against the task's declaration where they came in (check_data_options); a setting left out
+  // keeps the task's default. They reach data_settings and generate_data.
+  std::map<std::string, double> data_options;
 };
 
 // The budget's numbers as one JSON object (the name and wording left out): what a result file
@@ -49,9 +50,12 @@ struct Budget {
 std::string budget_settings_json(const Budget& budget);
 // `budget` with these data options (flag name without "--", value) set, and named in its data text so
 // that a results page says which data the methods were trained on.
-Budget with_data_options(Budget budget, const std::map<std::string, std::string>& options);
-// The data options recorded in budget_settings_json's text (none in files older than them).
-std::map<std::string, std::string> data_options_of_settings(const std::string& budget_settings);
+Budget with_data_options(Budget budget, const std::map<std::string, double>& options);
+// The data options recorded in budget_settings_json's text (none in files older than them; files
+// before the options were typed hold each value as text, read as its number).
+std::map<std::string, double> data_options_of_settings(const std::string& budget_settings);
+// A data option's value as flags and pages write it: the shortest text that reads back as `value`.
+std::string data_option_text(double value);
 
 // A set of start states the task evaluates from ("random": drawn from the seed; "demos": the
 // demonstrations' own first states).
@@ -99,6 +103,13 @@ struct SceneOption {
   std::string name, help;
 };
 
+// A setting of the offline data that `fist reproduce <task>` offers as a flag (the Kitchen's
+// --data-start-noise): a finite number of at least `min`.
+struct DataOption {
+  std::string name, help;  // the flag, without "--"
+  double min = 0;
+};
+
 struct VariantResult;  // experiments/results.h
 
 class Task {
@@ -134,7 +145,7 @@ class Task {
                                 Progress* progress, const std::string& shared_dir) const = 0;
   // Settings of the offline data that `fist reproduce <task>` offers as flags (the Kitchen:
   // --data-start-noise), read from Budget::data_options; none by default.
-  virtual std::vector<SceneOption> data_options() const { return {}; }
+  virtual std::vector<DataOption> data_options() const { return {}; }
   virtual std::string demo_settings(const std::string& variant, uint64_t seed) const = 0;
   virtual Dataset generate_demos(const std::string& variant, uint64_t seed) const = 0;
 
@@ -174,5 +185,12 @@ std::vector<Method> task_method_list(const Task& task);
 const Method& find_method(const std::vector<Method>& methods, const std::string& name);
 // "fist,spirl" -> those names, checked; "all" -> every method of the list.
 std::vector<std::string> parse_method_list(const std::vector<Method>& methods, const std::string& list);
+
+// `text` (a flag's or a file's value, named by `where`) as `option`'s value; throws fist::Error
+// naming `where`, the value and what was expected when it is not a finite number >= option.min.
+double parse_data_option(const DataOption& option, const std::string& text, const std::string& where);
+// Throws fist::Error naming `where` when `options` holds a name `task` does not declare (listing
+// those it does) or a value out of its range: the one check of data options, made where they come in.
+void check_data_options(const Task& task, const std::map<std::string, double>& options, const std::string& where);
 
 }  // namespace fist

@@ -51,8 +51,6 @@ class VariantContext final : public MethodContext {
   const Dataset& demos() const override { return demos_; }
   uint64_t base_seed() const override { return o_.seed; }
   uint64_t seed() const override { return seed_; }
-  const std::string& data_key() const override { return data_key_; }
-  const std::string& demos_key() const override { return demos_key_; }
 
   SkillTrainingConfig skill_pretraining_config() const override { return skills_; }
   SkillTrainingConfig skill_finetune_config() const override {
@@ -72,38 +70,33 @@ class VariantContext final : public MethodContext {
     return tune;
   }
 
-  // Pretraining stages are keyed by the data's settings too, fine-tuning by the demos' as well.
   const TrainingResult& pretrained_skills() override {
     if (!pre_)
-      pre_ = stage("skill pretraining",
-                   [&] { return train_skills(data_, skills_, stage_dir("skills", to_json(skills_), data_key_)); });
+      pre_ = stage("skill pretraining", {"skills", to_json(skills_), StageInput::Data},
+                   [&](const std::string& dir) { return train_skills(data_, skills_, dir); });
     return *pre_;
   }
   const TrainingResult& finetuned_skills() override {
     if (!ft_) {
       const std::string init = pretrained_skills().model_path;
       const SkillTrainingConfig tune = skill_finetune_config();
-      ft_ = stage("skill fine-tuning", [&] {
-        return train_skills(demos_, tune, finetune_stage_dir("skills_finetuned", to_json(tune), init), init);
-      });
+      ft_ = stage("skill fine-tuning", {"skills_finetuned", to_json(tune), StageInput::Demos, init},
+                  [&](const std::string& dir) { return train_skills(demos_, tune, dir, init); });
     }
     return *ft_;
   }
   const TrainingResult& pretrained_distance() override {
     if (!dpre_)
-      dpre_ = stage("distance pretraining", [&] {
-        return train_distance(data_, nullptr, distance_, stage_dir("distance", to_json(distance_), data_key_));
-      });
+      dpre_ = stage("distance pretraining", {"distance", to_json(distance_), StageInput::Data},
+                    [&](const std::string& dir) { return train_distance(data_, nullptr, distance_, dir); });
     return *dpre_;
   }
   const TrainingResult& finetuned_distance() override {
     if (!dft_) {
       const std::string init = pretrained_distance().model_path;
       const DistanceTrainingConfig tune = distance_finetune_config();
-      dft_ = stage("distance fine-tuning", [&] {
-        return train_distance(data_, &demos_, tune,
-                              finetune_stage_dir("distance_finetuned", to_json(tune), init), init);
-      });
+      dft_ = stage("distance fine-tuning", {"distance_finetuned", to_json(tune), StageInput::DataAndDemos, init},
+                   [&](const std::string& dir) { return train_distance(data_, &demos_, tune, dir, init); });
     }
     return *dft_;
   }
@@ -134,21 +127,24 @@ class VariantContext final : public MethodContext {
     return spec;
   }
 
-  TrainingResult stage(const std::string& name, const std::function<TrainingResult()>& train) override {
+  TrainingResult stage(const std::string& name, const StageRecipe& recipe,
+                       const std::function<TrainingResult(const std::string& dir)>& train) override {
+    const std::string dir = stage_dir(recipe);
     TrainingResult r;
-    timed_(name, [&] { return (r = train()).from_cache; });
+    timed_(name, [&] { return (r = train(dir)).from_cache; });
     return r;
-  }
-  std::string stage_dir(const std::string& kind, const std::string& settings_json,
-                        const std::string& parent = "") const override {
-    // A parent inside this variant's directory (a stage's model) keys by its path relative to it:
-    // stage directories are named by content, so a copied or moved work directory keeps its cache.
-    const std::string prefix = dir_ + "/";
-    const bool inside = parent.compare(0, prefix.size(), prefix) == 0;
-    return keyed_dir(dir_ + "/" + kind, settings_json, inside ? parent.substr(prefix.size()) : parent);
   }
 
  private:
+  // The one place a stage's directory is named: <work dir>/<kind>-<hash of its settings and parent key>.
+  std::string stage_dir(StageRecipe recipe) const {
+    // A start model inside this variant's directory (a stage's model) keys by its path relative to
+    // it: stage directories are named by content, so a copied or moved work directory keeps its cache.
+    const std::string prefix = dir_ + "/";
+    if (recipe.start_model.compare(0, prefix.size(), prefix) == 0) recipe.start_model.erase(0, prefix.size());
+    return keyed_dir(dir_ + "/" + recipe.kind, recipe.settings, stage_parent_key(recipe, data_key_, demos_key_));
+  }
+
   const Task& task_;
   const ReproductionOptions& o_;
   std::string dir_;

@@ -92,3 +92,29 @@ def test_evaluating_the_policy_a_reproduction_recorded_gives_its_episodes(smoke_
     # A skill policy's spec is recorded; BC+FT's policy is none.
     assert (left / "fist" / "seed0" / "policy.json").is_file()
     assert not (left / "bc" / "seed0" / "policy.json").exists()
+
+
+def test_held_out_seeds_share_the_pretraining_and_keep_results_of_their_own(smoke_reproduction):
+    """`--seed-set heldout` runs seeds 100, ... on the development run's data, demos and pretraining
+    (cached, not retrained), with starts of its own, into <variant>/heldout; the development results
+    stay as they were, and `fist report --seed-set heldout` reports the held-out ones."""
+    _, left = smoke_reproduction
+    work = left.parent.parent
+    development = (left / "result.json").read_text()
+    r = fist.reproduce(task="pointmaze", budget="smoke", methods="fist", seeds=2, seed_set="heldout", work_dir=work,
+                       quiet=True)
+    held = json.loads((left / "heldout" / "result.json").read_text())
+    assert r == {"left": held}
+    assert held["seed_set"] == "heldout" and held["seed"] == 0
+    assert [s["seed"] for s in held["methods"]["fist"]["seeds"]] == [100, 101]
+    cached = {s["stage"]: s["cached"] for s in held["stages"]}
+    assert cached["skill pretraining"] and cached["distance pretraining"], cached
+    assert not cached["skill fine-tuning"], cached
+    assert (left / "result.json").read_text() == development
+    assert "seed_set" not in json.loads(development)
+    ran = json.loads((left / "heldout" / "fist" / "seed100" / "eval.json").read_text())
+    dev = json.loads((left / "fist" / "seed0" / "eval.json").read_text())
+    assert ran["start_states"] != dev["start_states"]
+    fist.report(task="pointmaze", budget="smoke", seed_set="heldout", work_dir=work)
+    page = (left.parent / "heldout" / "results.md").read_text()
+    assert "Held-out seeds" in page and "--seed-set heldout" in page

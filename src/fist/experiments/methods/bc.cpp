@@ -24,9 +24,8 @@ ActionTrainingConfig action_pretraining_config(const MethodContext& c, bool goal
 }
 
 TrainingResult pretrain_action_policy(MethodContext& c, const std::string& kind, const ActionTrainingConfig& pre) {
-  return c.stage(kind + " pretraining", [&] {
-    return train_action_policy(c.data(), pre, c.stage_dir(kind, to_json(pre), c.data_key()));
-  });
+  return c.stage(kind + " pretraining", {kind, to_json(pre), StageInput::Data},
+                 [&](const std::string& dir) { return train_action_policy(c.data(), pre, dir); });
 }
 
 Method action_method(std::string name, std::string description, bool goal_conditioned) {
@@ -44,10 +43,9 @@ Method action_method(std::string name, std::string description, bool goal_condit
             tune.epochs = skills.epochs;
             tune.lr_schedule = skills.lr_schedule;
             tune.seed = c.seed();
-            const TrainingResult f = c.stage(kind + " fine-tuning", [&] {
-              return train_action_policy(c.demos(), tune, c.finetune_stage_dir(kind + "_finetuned", to_json(tune), p.model_path),
-                                         p.model_path);
-            });
+            const TrainingResult f = c.stage(
+                kind + " fine-tuning", {kind + "_finetuned", to_json(tune), StageInput::Demos, p.model_path},
+                [&](const std::string& dir) { return train_action_policy(c.demos(), tune, dir, p.model_path); });
             auto policy = load_action_policy(f.model_path);
             std::unique_ptr<DemoLookup> lookup;
             if (goal_conditioned) {

@@ -90,9 +90,8 @@ SkillTrainingConfig position_skill_config(const MethodContext& c, int64_t positi
 }
 
 TrainingResult pretrain_position_skills(MethodContext& c, const SkillTrainingConfig& pre) {
-  return c.stage("skill pretraining (position targets)", [&] {
-    return train_skills(c.data(), pre, c.stage_dir("skills", to_json(pre), c.data_key()));
-  });
+  return c.stage("skill pretraining (position targets)", {"skills", to_json(pre), StageInput::Data},
+                 [&](const std::string& dir) { return train_skills(c.data(), pre, dir); });
 }
 
 // The pretraining as a shared stage, named by the inverse model's input.
@@ -107,10 +106,9 @@ PositionSkills train_position_skills(MethodContext& c, int64_t position_dims, bo
   const TrainingResult p = pretrain_position_skills(c, pre);
   SkillTrainingConfig tune = c.skill_finetune_config();
   tune.model = pre.model;
-  const TrainingResult t = c.stage("skill fine-tuning (position targets)", [&] {
-    return train_skills(c.demos(), tune, c.finetune_stage_dir("skills_finetuned", to_json(tune), p.model_path),
-                        p.model_path);
-  });
+  const TrainingResult t = c.stage(
+      "skill fine-tuning (position targets)", {"skills_finetuned", to_json(tune), StageInput::Demos, p.model_path},
+      [&](const std::string& dir) { return train_skills(c.demos(), tune, dir, p.model_path); });
   return {p.model_path, t.model_path};
 }
 
@@ -218,14 +216,14 @@ Method fist_no_pretrain_method() {
             // estimate is trusted) blew the inverse model's NLL up to NaN by step 5; Adam's normalised
             // steps train it (300 steps on the Left demos: inverse NLL 13.9 with Adam, 35.1 with RAdam).
             skills.optimizer = "adam";
-            const TrainingResult s = c.stage("skills on the demos alone", [&] {
-              return train_skills(c.demos(), skills, c.stage_dir("skills_demos_only", to_json(skills), c.demos_key()));
-            });
+            const TrainingResult s =
+                c.stage("skills on the demos alone", {"skills_demos_only", to_json(skills), StageInput::Demos},
+                        [&](const std::string& dir) { return train_skills(c.demos(), skills, dir); });
             DistanceTrainingConfig distance = c.distance_finetune_config();
             distance.demo_fraction = 0;
-            const TrainingResult d = c.stage("distance on the demos alone", [&] {
-              return train_distance(c.demos(), nullptr, distance, c.stage_dir("distance_demos_only", to_json(distance), c.demos_key()));
-            });
+            const TrainingResult d =
+                c.stage("distance on the demos alone", {"distance_demos_only", to_json(distance), StageInput::Demos},
+                        [&](const std::string& dir) { return train_distance(c.demos(), nullptr, distance, dir); });
             return c.skill_policy(fist_spec(c, s.model_path, d.model_path), max_batch);
           }};
 }
@@ -239,11 +237,9 @@ OneDemoSkills finetune_skills_on_one_demo(MethodContext& c) {
   // Adam's normalised steps train it, as for FIST-no-pretrain.
   tune.optimizer = "adam";
   const std::string pre = c.pretrained_skills().model_path;
-  out.model_path = c.stage("skill fine-tuning on one demo", [&] {
-                      // Keyed by the demos too: the first demo is theirs.
-                      return train_skills(out.demo, tune, c.finetune_stage_dir("skills_one_shot", to_json(tune), pre),
-                                          pre);
-                    }).model_path;
+  out.model_path = c.stage("skill fine-tuning on one demo", {"skills_one_shot", to_json(tune), StageInput::FirstDemo, pre},
+                           [&](const std::string& dir) { return train_skills(out.demo, tune, dir, pre); })
+                       .model_path;
   return out;
 }
 
@@ -253,10 +249,9 @@ Method fist_one_shot_method() {
             const OneDemoSkills s = finetune_skills_on_one_demo(c);
             const DistanceTrainingConfig dtune = c.distance_finetune_config();
             const std::string dpre = c.pretrained_distance().model_path;
-            const TrainingResult d = c.stage("distance fine-tuning on one demo", [&] {
-              return train_distance(c.data(), &s.demo, dtune,
-                                    c.finetune_stage_dir("distance_one_shot", to_json(dtune), dpre), dpre);
-            });
+            const TrainingResult d = c.stage(
+                "distance fine-tuning on one demo", {"distance_one_shot", to_json(dtune), StageInput::DataAndDemos, dpre},
+                [&](const std::string& dir) { return train_distance(c.data(), &s.demo, dtune, dir, dpre); });
             PolicySpec spec = fist_spec(c, s.model_path, d.model_path);
             spec.first_demos = 1;  // s.demo
             return c.skill_policy(spec, max_batch);

@@ -41,9 +41,9 @@ Method spirl_prior_finetune_method() {
             SkillTrainingConfig tune = c.skill_finetune_config();
             tune.finetune = "inverse";  // the priors only; the same stage as --finetune inverse
             const std::string pre = c.pretrained_skills().model_path;
-            const TrainingResult f = c.stage("skill fine-tuning (priors only)", [&] {
-              return train_skills(c.demos(), tune, c.finetune_stage_dir("skills_finetuned", to_json(tune), pre), pre);
-            });
+            const TrainingResult f =
+                c.stage("skill fine-tuning (priors only)", {"skills_finetuned", to_json(tune), StageInput::Demos, pre},
+                        [&](const std::string& dir) { return train_skills(c.demos(), tune, dir, pre); });
             return c.skill_policy(spirl_spec(SkillSource::StatePrior, f.model_path), max_batch);
           },
           {skill_pretraining_stage()}};

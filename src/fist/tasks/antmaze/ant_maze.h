@@ -65,8 +65,9 @@ class AntMaze final : public Environment {
 
   int observation_size() const override { return kQpos + kQvel; }
   int action_size() const override { return kActions; }
-  void action_range(double* low, double* high) const override {  // step() clips to [-1, 1]
-    for (int k = 0; k < action_size(); ++k) low[k] = -1.0, high[k] = 1.0;
+  static constexpr double kActionLimit = 1.0;  // step() clips every action element to [-1, 1]
+  void action_range(double* low, double* high) const override {
+    for (int k = 0; k < action_size(); ++k) low[k] = -kActionLimit, high[k] = kActionLimit;
   }
   // A start is a full observation: qpos (15) then qvel (14).
   int start_size() const override { return kQpos + kQvel; }

@@ -6,6 +6,7 @@
 
 #include "fist/cli/args.h"
 #include "fist/cli/dataset_flags.h"
+#include "fist/cli/maze_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/progress.h"
@@ -54,8 +55,8 @@ int controller_command(const Argv& argv) {
   Args args("fist antmaze controller [--pairs N] [--noise SD] [options]",
             "Measures the goal-reaching controller (a trot steered along the maze's grid) between random "
             "start-goal pairs: success within the step cap, falls, steps and walking speed.");
-  args.option("layout", "large", "maze layout: a built-in name or a layout file")
-      .option("pairs", "200", "random start-goal pairs (start and goal in different free cells)")
+  add_layout_option(args, "large", "maze layout");
+  args.option("pairs", "200", "random start-goal pairs (start and goal in different free cells)")
       .option("seed", "1", "random seed (pair p draws from derive_seed(seed, p))")
       .option("noise", "0", "N(0, sd^2) added to every action element (the data uses 0.2)")
       .option("max-steps", "1000", "steps per pair (0.1 s each)")
@@ -65,7 +66,7 @@ int controller_command(const Argv& argv) {
       .flag("quiet", "no progress line");
   add_navigator_options(args);
   if (!args.parse(argv)) return 0;
-  const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
+  const MazeLayout layout = layout_option(args);
   AntNavigatorTrialConfig c;
   c.pairs = static_cast<int>(args.integer("pairs"));
   c.seed = args.seed("seed");
@@ -97,8 +98,8 @@ int data_command(const Argv& argv) {
             "free-cell starts to random goals, the controller's actions with N(0, 0.2^2) noise. Shards are "
             "kept when killed, and a rerun makes only the missing ones; writes DIR/antmaze_data.h5 and "
             "DIR/summary.json.");
+  add_layout_option(args, "large", "maze layout (e.g. left-blocked)");
   args.required("out", "output folder")
-      .option("layout", "large", "maze layout: a built-in name (e.g. left-blocked) or a layout file")
       .option("episodes", "1000", "episodes (x 1,001 rows: about 1M rows)")
       .option("rows", "1001", "rows per episode")
       .option("noise", "0.2", "N(0, sd^2) added to every action element")
@@ -112,7 +113,7 @@ int data_command(const Argv& argv) {
   args.option("format", "d4rl", "antmaze_data in D4RL's layout (antmaze_data.h5) or minari (the folder antmaze_data, Minari's layout)",
               "d4rl|minari");
   if (!args.parse(argv)) return 0;
-  const MazeLayout layout = MazeLayout::resolve(args.str("layout"));
+  const MazeLayout layout = layout_option(args);
   AntMazeDataConfig c;
   c.episodes = args.integer("episodes");
   c.episodes_per_shard = args.integer("episodes-per-shard");
@@ -138,32 +139,25 @@ int demos_command(const Argv& argv) {
   Args args("fist antmaze demos --region left|right|bottom --out FILE [options]",
             "Generates demonstrations on the unblocked maze from random starts outside the region (cells free "
             "in the region's blocked layout) to the centre of the region's target cell.");
-  args.required("region", "left, right or bottom")
-      .required("out", "output HDF5 file or Minari folder")
-      .option("layout", "large", "the maze the demos walk in")
-      .option("count", "10", "demonstrations")
-      .option("seed", "0", "random seed")
-      .option("noise", "0.2", "N(0, sd^2) added to every action element")
-      .option("min-length", "100", "shorter demos are discarded")
-      .option("max-steps", "1000", "a demo that has not arrived by then is discarded")
-      .option("precision", "float32", "float32 or float64");
+  args.required("region", "left, right or bottom").required("out", "output HDF5 file or Minari folder");
+  add_layout_option(args, "large", "the maze the demos walk in");
+  add_maze_demo_options(args, AntMazeDemoConfig().action_noise);
   add_navigator_options(args);
   add_format_option(args, "out");
   if (!args.parse(argv)) return 0;
   const MazeRegion& region = maze_region(args.str("region"));
+  const MazeDemoFlags f = maze_demo_flags(args);
   AntMazeDemoConfig c;
-  c.count = static_cast<int>(args.integer("count"));
-  c.seed = args.seed("seed");
-  c.action_noise = args.number("noise");
-  c.min_length = static_cast<int>(args.integer("min-length"));
-  c.max_steps = static_cast<int>(args.integer("max-steps"));
-  c.precision = parse_precision(args.str("precision"));
+  c.count = f.count;
+  c.seed = f.seed;
+  c.action_noise = f.noise;
+  c.min_length = f.min_length;
+  c.max_steps = f.max_steps;
+  c.precision = f.precision;
   c.navigator = navigator_config(args);
-  const Dataset demos = generate_antmaze_demos(MazeLayout::resolve(args.str("layout")),
-                                               MazeLayout::builtin(region.blocked_layout), region.target, c);
-  // Minari's action_space: the ant's actions are clipped to [-1, 1] (AntMaze::action_range).
-  write_dataset(args.str("out"), demos,
-                write_options(args, std::vector<double>(AntMaze::kActions, -1.0), std::vector<double>(AntMaze::kActions, 1.0)));
+  const Dataset demos =
+      generate_antmaze_demos(layout_option(args), MazeLayout::builtin(region.blocked_layout), region.target, c);
+  write_maze_dataset(args, demos, AntMaze::kActionLimit);
   std::printf("%d demos, %lld rows to cell (%d, %d) -> %s\n", c.count, static_cast<long long>(demos.size()),
               region.target.row, region.target.col, args.str("out").c_str());
   return 0;

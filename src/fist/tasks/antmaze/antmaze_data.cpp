@@ -178,8 +178,8 @@ AntMazeDataSummary generate_antmaze_dataset(const MazeLayout& layout, const std:
   WriteOptions w;
   w.gzip = config.gzip;
   w.layout = config.layout;
-  w.action_low.assign(AntMaze::kActions, -1.0);  // AntMaze::action_range: step() clips to [-1, 1]
-  w.action_high.assign(AntMaze::kActions, 1.0);
+  w.action_low.assign(AntMaze::kActions, -AntMaze::kActionLimit);  // AntMaze::action_range
+  w.action_high.assign(AntMaze::kActions, AntMaze::kActionLimit);
   write_dataset(dataset_path(dir, "antmaze_data", config.layout), all, w);
 
   AntMazeDataSummary summary;

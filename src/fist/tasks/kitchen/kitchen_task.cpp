@@ -150,9 +150,10 @@ class KitchenPipelineTask final : public Task {
     return c;
   }
 
-  std::vector<SceneOption> data_options() const override {
+  std::vector<DataOption> data_options() const override {
     return {{"data-start-noise", "rad: the offline data's episodes start from D4RL's reset with every arm joint moved by "
-                                 "up to this (default 0: the reset); the demos start from the reset either way"}};
+                                 "up to this (default 0: the reset); the demos start from the reset either way",
+             0.0}};
   }
   std::string data_settings(const std::string& variant, const Budget& budget, uint64_t seed) const override {
     nlohmann::json s = nlohmann::json::parse(shared_data_settings(budget, seed));
@@ -336,14 +337,10 @@ class KitchenPipelineTask final : public Task {
     c.episode.start_noise = data_start_noise(budget);
     return c;
   }
+  // Checked where it came in (check_data_options).
   static double data_start_noise(const Budget& budget) {
-    double noise = 0.0;
-    for (const auto& [key, value] : budget.data_options) {
-      if (key != "data-start-noise")
-        throw Error("unknown Kitchen data option '" + key + "' (expected data-start-noise)");
-      noise = parse_noise(key, value);
-    }
-    return noise;
+    const auto it = budget.data_options.find("data-start-noise");
+    return it == budget.data_options.end() ? 0.0 : it->second;
   }
   // What changes the shared data set (the expert's settings are its defaults, under the version).
   std::string shared_data_settings(const Budget& budget, uint64_t seed) const {

@@ -137,18 +137,18 @@ TEST(KitchenTask, DataStartNoiseKeysTheOfflineDataApartButNotTheDemos) {
   Budget budget = task->budget("paper");
   const std::string reset = task->data_settings("task1", budget, 0);
   EXPECT_EQ(reset.find("start_noise"), std::string::npos);
-  budget.data_options["data-start-noise"] = "0";
+  budget.data_options["data-start-noise"] = 0;
   EXPECT_EQ(task->data_settings("task1", budget, 0), reset);
-  budget.data_options["data-start-noise"] = "0.25";
+  budget.data_options["data-start-noise"] = 0.25;
   const std::string moved = task->data_settings("task1", budget, 0);
   EXPECT_NE(moved, reset);
   EXPECT_NE(moved.find("\"start_noise\":0.25"), std::string::npos) << moved;
   EXPECT_EQ(task->demo_settings("task1", 0), make_kitchen_task(tiny_config())->demo_settings("task1", 0));
-  budget.data_options["data-start-noise"] = "-0.1";
-  expect_error([&] { task->data_settings("task1", budget, 0); }, {"--data-start-noise", "-0.1"});
-  budget.data_options.clear();
-  budget.data_options["start-noise"] = "0.1";
-  expect_error([&] { task->data_settings("task1", budget, 0); }, {"start-noise", "data-start-noise"});
+  const DataOption& option = task->data_options().front();
+  expect_error([&] { parse_data_option(option, "-0.1", "--data-start-noise"); }, {"--data-start-noise", "-0.1", ">= 0"});
+  expect_error([&] { parse_data_option(option, "0.1x", "--data-start-noise"); }, {"--data-start-noise", "0.1x"});
+  expect_error([&] { check_data_options(*task, {{"start-noise", 0.1}}, "--experiment e.json"); },
+               {"e.json", "start-noise", "data-start-noise"});
 }
 
 // Every stage of the pipeline on the smoke budget, from the expert's data to FIST's evaluation

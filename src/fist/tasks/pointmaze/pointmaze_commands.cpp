@@ -5,12 +5,14 @@
 
 #include "fist/cli/args.h"
 #include "fist/cli/dataset_flags.h"
+#include "fist/cli/maze_flags.h"
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
 #include "fist/common/progress.h"
 #include "fist/data/hdf5_io.h"
 #include "fist/tasks/pointmaze/maze_data.h"
+#include "fist/tasks/pointmaze/point_maze.h"
 #include "fist/evaluation/maze_plot.h"
 
 namespace fist::cli {
@@ -39,20 +41,11 @@ int layout_command(const Argv& argv) {
   return 0;
 }
 
-// --out in the layout --format names; Minari's action_space is the range PointMaze::step clips
-// actions to, [-1, 1] (PointMaze::action_range).
-void write_output(const Dataset& data, const Args& args) {
-  WriteOptions w = write_options(args, {-1.0, -1.0}, {1.0, 1.0});
-  w.gzip = args.is_set("gzip");
-  write_dataset(args.str("out"), data, w);
-}
-
 int data_command(const Argv& argv) {
   Args args("fist maze data --out FILE [options]",
             "Generates offline PointMaze data as D4RL's maze2d generator does: one continuous noisy rollout "
             "of the waypoint controller with goal resampling, written in D4RL's HDF5 layout.");
   args.required("out", "output HDF5 file or Minari folder (written atomically); a JSON summary goes beside it (OUT.json)")
-      .option("layout", "left-blocked", "built-in layout name or layout file")
       .option("transitions", "4000000", "number of transitions (rows)")
       .option("seed", "0", "random seed")
       .option("noise", "0.5", "standard deviation of the Gaussian action noise")
@@ -60,9 +53,10 @@ int data_command(const Argv& argv) {
       .option("precision", "float32", "float32 or float64 storage")
       .flag("gzip", "compress the arrays with gzip")
       .flag("quiet", "no progress line");
+  add_layout_option(args, "left-blocked", "maze the data is made in");
   add_format_option(args, "out");
   if (!args.parse(argv)) return 0;
-  const auto layout = MazeLayout::resolve(args.str("layout"));
+  const auto layout = layout_option(args);
   MazeDataConfig c;
   c.transitions = args.integer("transitions");
   c.seed = args.seed("seed");
@@ -76,7 +70,7 @@ int data_command(const Argv& argv) {
   progress.finish();
   const double gen_seconds = progress.elapsed_seconds();
   Progress write_timer("write", 0, "files", false);
-  write_output(data, args);
+  write_maze_dataset(args, data, PointMaze::kActionLimit, args.is_set("gzip"));
   const double write_seconds = write_timer.elapsed_seconds();
   const auto episodes = split_episodes(data);
   const double total = gen_seconds + write_seconds;
@@ -110,31 +104,27 @@ int demos_command(const Argv& argv) {
   args.required("out", "output HDF5 file or Minari folder (written atomically)")
       .option("region", "left", "left, right or bottom: picks the target cell")
       .option("target", "", "X,Y target in qpos coordinates instead of a region's target cell")
-      .option("layout", "large", "maze the demos are made in")
-      .option("count", "10", "number of demonstrations")
-      .option("seed", "0", "random seed")
-      .option("noise", "0.5", "standard deviation of the Gaussian action noise")
-      .option("min-length", "100", "discard demos shorter than this many steps")
-      .option("max-steps", "1000", "discard demos that have not arrived after this many steps")
-      .option("precision", "float32", "float32 or float64 storage")
       .flag("gzip", "compress the arrays with gzip");
+  add_layout_option(args, "large", "maze the demos are made in");
+  add_maze_demo_options(args, MazeDemoConfig().action_noise);
   add_format_option(args, "out");
   if (!args.parse(argv)) return 0;
-  const auto layout = MazeLayout::resolve(args.str("layout"));
+  const auto layout = layout_option(args);
   MazeCell target = maze_region(args.str("region")).target;
   if (args.given("target")) {
     const auto p = args.point("target");
     target = layout.free_cell_of(p[0], p[1], "--target");
   }
+  const MazeDemoFlags f = maze_demo_flags(args);
   MazeDemoConfig c;
-  c.count = static_cast<int>(args.integer("count"));
-  c.seed = args.seed("seed");
-  c.action_noise = args.number("noise");
-  c.min_length = static_cast<int>(args.integer("min-length"));
-  c.max_episode_steps = static_cast<int>(args.integer("max-steps"));
-  c.precision = parse_precision(args.str("precision"));
+  c.count = f.count;
+  c.seed = f.seed;
+  c.action_noise = f.noise;
+  c.min_length = f.min_length;
+  c.max_episode_steps = f.max_steps;
+  c.precision = f.precision;
   const Dataset demos = generate_maze_demos(layout, target, c);
-  write_output(demos, args);
+  write_maze_dataset(args, demos, PointMaze::kActionLimit, args.is_set("gzip"));
   const auto episodes = split_episodes(demos);
   std::printf("wrote %zu demos (%lld transitions; lengths", episodes.size(), static_cast<long long>(demos.size()));
   for (const auto& e : episodes) std::printf(" %lld", static_cast<long long>(e.length()));
@@ -146,7 +136,6 @@ int plot_command(const Argv& argv) {
   Args args("fist maze plot --out PNG [--data FILE] [--demos FILE] [--rollouts FILE] [options]",
             "Draws a top-down picture of a maze with trajectories from dataset files on it.");
   args.required("out", "output PNG file")
-      .option("layout", "large", "maze to draw (built-in name or layout file)")
       .option("data", "", "offline dataset whose episodes are drawn thin and light")
       .option("data-episodes", "150", "how many episodes of --data to draw (evenly spaced)")
       .option("demos", "", "demonstrations, drawn bold")
@@ -156,8 +145,9 @@ int plot_command(const Argv& argv) {
       .option("shade", "", "hatch the cells that this layout (e.g. left-blocked) walls off", "LAYOUT")
       .option("title", "", "title text")
       .option("cell-pixels", "56", "pixels per maze cell");
+  add_layout_option(args, "large", "maze to draw");
   if (!args.parse(argv)) return 0;
-  const auto layout = MazeLayout::resolve(args.str("layout"));
+  const auto layout = layout_option(args);
   std::vector<TrajectoryLayer> layers;
   auto load = [](const std::string& path, size_t max_paths, int stride) {
     const Dataset d = read_dataset(path);

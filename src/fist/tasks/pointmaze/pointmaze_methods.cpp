@@ -41,9 +41,9 @@ Method fist_noisy_data_method(const PointMazeTaskConfig& task) {
             dc.action_noise = 1.5;
             const MazeLayout& blocked = find_region(task, c.variant()).data_layout;
             const std::string settings = maze_data_settings(blocked, dc);
-            const std::string dir = c.stage_dir("data_noisy", settings);
-            const std::string path = dir + "/data.h5";
-            c.stage("noisy offline data", [&] {
+            std::string path;
+            c.stage("noisy offline data", {"data_noisy", settings, StageInput::None}, [&](const std::string& dir) {
+              path = dir + "/data.h5";
               TrainingResult r;
               r.from_cache = std::filesystem::exists(path);  // written atomically: present means complete
               if (!r.from_cache) {
@@ -54,15 +54,15 @@ Method fist_noisy_data_method(const PointMazeTaskConfig& task) {
             });
             const Dataset noisy = read_dataset(path);
             const SkillTrainingConfig pre = c.skill_pretraining_config();
-            const TrainingResult p = c.stage("skill pretraining on the noisy data", [&] {
-              return train_skills(noisy, pre, c.stage_dir("skills_noisy", to_json(pre), settings));
-            });
+            StageRecipe on_noisy{"skills_noisy", to_json(pre), StageInput::OwnData};
+            on_noisy.own_data_key = settings;
+            const TrainingResult p = c.stage("skill pretraining on the noisy data", on_noisy,
+                                             [&](const std::string& dir) { return train_skills(noisy, pre, dir); });
             const SkillTrainingConfig tune = c.skill_finetune_config();
-            const TrainingResult f = c.stage("skill fine-tuning (noisy pretraining)", [&] {
-              return train_skills(c.demos(), tune,
-                                  c.finetune_stage_dir("skills_noisy_finetuned", to_json(tune), p.model_path),
-                                  p.model_path);
-            });
+            const TrainingResult f = c.stage(
+                "skill fine-tuning (noisy pretraining)",
+                {"skills_noisy_finetuned", to_json(tune), StageInput::Demos, p.model_path},
+                [&](const std::string& dir) { return train_skills(c.demos(), tune, dir, p.model_path); });
             PolicySpec s;  // FIST's settings, re-selecting every step
             s.skills = f.model_path;
             s.distance_model = c.finetuned_distance().model_path;
