@@ -29,7 +29,8 @@ int dispatch(const std::string& prefix, const std::vector<Subcommand>& subcomman
 
 static int version_command(const Argv&) {
   const BuildInfo& b = build_info();
-  std::printf("fist %s\nbuild type: %s\nBLAS: %s\n", b.version.c_str(), b.build_type.c_str(), b.blas.c_str());
+  std::printf("fist %s\nbuild type: %s\nBLAS: %s\nCPU: %s\nkernel settings: %s\n", b.version.c_str(),
+              b.build_type.c_str(), b.blas.c_str(), b.cpu.c_str(), b.kernels.c_str());
   return 0;
 }
 

@@ -11,6 +11,7 @@
 #include "fist/cli/commands.h"
 #include "fist/common/atomic_file.h"
 #include "fist/common/error.h"
+#include "fist/common/portable_kernels.h"
 #include "fist/experiments/experiment_spec.h"
 #include "fist/experiments/report.h"
 #include "fist/tasks/registry.h"
@@ -140,9 +141,19 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
               "or a result.json (the experiment that wrote it)", "FILE")
       .option("worker-seeds", "", "internal (set by --jobs): run only these comma-separated seeds, as a worker")
       .option("worker-result", "", "internal (set by --jobs): where a worker writes its results", "FILE")
+      .flag("portable-kernels",
+            "compute with kernels every x86-64 CPU with AVX2 has (OpenBLAS Haswell, ATen AVX2, one BLAS thread), so "
+            "that another CPU gives the same numbers; fist restarts itself with them, recorded in result.json")
       .flag("quiet", "no progress lines");
   for (const auto& o : task.data_options()) args.option(o.name, "", o.help);
   if (!args.parse(argv)) return std::nullopt;
+  // The fist command restarts itself with them (main.cpp); a process that cannot (Python's) is told how.
+  if (args.is_set("portable-kernels") && !portable_kernels_in_effect()) {
+    std::string pinned;
+    for (const auto& [name, value] : portable_kernel_settings()) pinned += " " + name + "=" + value;
+    throw UsageError("--portable-kernels takes effect only in a process started with" + pinned +
+                     " (the fist command restarts itself so; from Python set them before starting it)");
+  }
   // Every process would run the whole pipeline and write the same files.
   if (const auto parallel = data_parallel_settings_from_environment(); parallel.world_size > 1)
     throw Error("fist reproduce runs as one process, but the environment makes this rank " +
@@ -259,8 +270,22 @@ int report_task(const Task& task, const Argv& argv) {
   // The page names the data the results were made on, as `fist reproduce` recorded it.
   const std::string md = report_markdown(task, results, with_data_options(budget, common_data_options(results)),
                                          "results.png", args.str("starts"));
-  write_text_atomically(out + "/results.md", md);
-  std::printf("%s\nwritten to %s/results.md and %s/results.png\n", md.c_str(), out.c_str(), out.c_str());
+  std::string page = md;
+  if (seed_set == "heldout") {
+    // The development seeds' runs of the same variants, where there are any, beside them.
+    std::vector<std::string> found;
+    for (const auto& r : results) found.push_back(r.variant);
+    std::vector<VariantResult> development;
+    for (const auto& v : found)
+      if (std::filesystem::exists(results_dir(dir + "/" + v, finetune, finetune_epochs, "dev") + "/result.json"))
+        development.push_back(read_results(task, dir, {v}, finetune, finetune_epochs, "dev").front());
+    std::vector<VariantResult> both = results;
+    both.insert(both.end(), development.begin(), development.end());
+    check_code_versions(both, args.is_set("mixed-versions"), dir);  // one page, one code
+    page += heldout_beside_development_markdown(task, results, development, args.str("starts"));
+  }
+  write_text_atomically(out + "/results.md", page);
+  std::printf("%s\nwritten to %s/results.md and %s/results.png\n", page.c_str(), out.c_str(), out.c_str());
   return 0;
 }
 

@@ -4,8 +4,12 @@
 #include <link.h>
 
 #include <filesystem>
+#include <fstream>
+#include <string>
 
 #include <nlohmann/json.hpp>
+
+#include "fist/common/portable_kernels.h"
 
 namespace fist {
 namespace {
@@ -33,16 +37,32 @@ std::string blas_in_use() {
   return text;
 }
 
+std::string cpu_in_use() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line, model, flags;
+  while (std::getline(in, line) && (model.empty() || flags.empty())) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    const std::string key = line.substr(0, line.find_last_not_of(" \t", colon - 1) + 1);
+    const std::string value = colon + 2 <= line.size() ? line.substr(colon + 2) : "";
+    if (key == "model name" && model.empty()) model = value;
+    if (key == "flags" && flags.empty()) flags = " " + value + " ";
+  }
+  if (model.empty()) return "unknown";
+  return model + (flags.find(" avx512f ") != std::string::npos ? " (AVX-512)" : "");
+}
+
 }  // namespace
 
 const BuildInfo& build_info() {
-  static const BuildInfo info{source_version(), FIST_BUILD_TYPE, blas_in_use()};
+  static const BuildInfo info{source_version(), FIST_BUILD_TYPE, blas_in_use(), cpu_in_use(),
+                              kernel_settings_in_environment()};
   return info;
 }
 
 nlohmann::json build_info_json() {
   const BuildInfo& b = build_info();
-  return {{"version", b.version}, {"build_type", b.build_type}, {"blas", b.blas}};
+  return {{"version", b.version}, {"build_type", b.build_type}, {"blas", b.blas}, {"cpu", b.cpu}, {"kernels", b.kernels}};
 }
 
 }  // namespace fist

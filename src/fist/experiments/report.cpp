@@ -72,7 +72,9 @@ std::string code_text(const std::vector<VariantResult>& results) {
   for (const auto& r : results) {
     if (r.code.empty()) continue;
     const auto code = nlohmann::json::parse(r.code);
-    const std::string b = code.value("build_type", "?") + " build, BLAS " + code.value("blas", "?");
+    const std::string b = code.value("build_type", "?") + " build, BLAS " + code.value("blas", "?") +
+                          (code.contains("cpu") ? ", CPU " + code.value("cpu", "?") : std::string()) +
+                          (code.contains("kernels") ? ", kernel settings " + code.value("kernels", "?") : std::string());
     if (std::find(builds.begin(), builds.end(), b) == builds.end()) builds.push_back(b);
   }
   std::string text = "Code: fist `" + versions.front().first + "`";
@@ -334,6 +336,49 @@ std::string report_markdown(const Task& task, const std::vector<VariantResult>& 
     }
   }
   md += task.paper_checks(results);
+  return md;
+}
+
+std::string heldout_beside_development_markdown(const Task& task, const std::vector<VariantResult>& heldout,
+                                                const std::vector<VariantResult>& development,
+                                                const std::string& protocol) {
+  const size_t shown = protocol_index(task, protocol);
+  const auto metrics = task.metrics();
+  std::string rows;
+  int beyond = 0;
+  for (const auto& h : heldout) {
+    const auto d = std::find_if(development.begin(), development.end(),
+                                [&](const VariantResult& r) { return r.variant == h.variant; });
+    if (d == development.end()) continue;
+    for (const auto& m : h.methods) {
+      const MethodResult* dm = d->find(m.method);
+      if (!dm) continue;
+      rows += "| " + h.variant + " | " + m.method + " |";
+      std::string marks;
+      for (size_t q = 0; q < metrics.size(); ++q) {
+        const AcrossSeeds a = m.across(shown, q), b = dm->across(shown, q);
+        rows += " " + format(a.mean, a.std, metrics[q].decimals) + " | " + format(b.mean, b.std, metrics[q].decimals) + " |";
+        if (std::fabs(a.mean - b.mean) > a.std + b.std) {
+          marks += (marks.empty() ? "" : ", ") + metrics[q].label;
+          ++beyond;
+        }
+      }
+      rows += " " + (marks.empty() ? std::string("within the spread") : "**" + marks + " beyond the spread**") + " |\n";
+    }
+  }
+  if (rows.empty()) return "";
+  std::string md = "\n### Held-out seeds beside the development seeds (" + task.protocols()[shown].label + ")\n\n| " +
+                   task.variant_kind() + " | method |";
+  std::string rule = "|---|---|";
+  for (const auto& m : metrics) {
+    md += " " + m.label + ", held-out | " + m.label + ", development |";
+    rule += "---|---|";
+  }
+  md += " difference |\n" + rule + "---|\n" + rows;
+  md += "\nThe same data, demos and pretraining; the seeds of fine-tuning, the methods' own training and the "
+        "evaluation starts differ. Mean +- standard deviation across each set's seeds; beyond the spread: the means "
+        "differ by more than the two standard deviations added (" +
+        std::to_string(beyond) + (beyond == 1 ? " number" : " numbers") + ").\n";
   return md;
 }
 

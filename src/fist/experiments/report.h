@@ -32,6 +32,13 @@ std::map<std::string, double> common_data_options(const std::vector<VariantResul
 
 // The page's markdown; `png_name` is the picture's file name as the page links it, `protocol` the
 // protocol the chart shows.
+// The section of a held-out page that sets each method's held-out numbers (`heldout`) beside its
+// development seeds' (`development`, the same variants' runs on seeds 0, ...) under `protocol`,
+// every metric, marking where the two differ beyond the seeds' spread (the two standard deviations
+// added). Methods or variants in only one of them are left out; "" when none is in both.
+std::string heldout_beside_development_markdown(const Task& task, const std::vector<VariantResult>& heldout,
+                                                const std::vector<VariantResult>& development,
+                                                const std::string& protocol);
 std::string report_markdown(const Task& task, const std::vector<VariantResult>& results, const Budget& budget,
                             const std::string& png_name, const std::string& protocol);
 // docs/methods.md: every task's methods grouped by origin, each with its one-line description, as

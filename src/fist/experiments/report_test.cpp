@@ -180,6 +180,10 @@ TEST(Report, RefusesResultsOfTwoCodeVersionsUnlessToldAndThenNamesThem) {
   EXPECT_NO_THROW(check_code_versions({one}, false, "runs/quick"));
   EXPECT_EQ(line_of(report_markdown(*task, {one}, budget, "r.png", "replay"), "Code: "),
             "Code: fist `0.1.0+aaaa` (Release build, BLAS libblas.so.3).");
+  // With the CPU it ran on, where the file records it.
+  one.code = R"({"version": "0.1.0+aaaa", "build_type": "Release", "blas": "libblas.so.3", "cpu": "AMD EPYC 7B13"})";
+  EXPECT_EQ(line_of(report_markdown(*task, {one}, budget, "r.png", "replay"), "Code: "),
+            "Code: fist `0.1.0+aaaa` (Release build, BLAS libblas.so.3, CPU AMD EPYC 7B13).");
   // Files older than the record hold one version, unrecorded, and still make a page.
   EXPECT_NO_THROW(check_code_versions({left_with({method("fist", 300, 10, 1.0)})}, false, "runs/quick"));
 }
@@ -233,6 +237,25 @@ TEST(Report, TheEveryMethodTableGroupsMethodsByOrigin) {
   ASSERT_NE(c, std::string::npos) << md;
   EXPECT_LT(a, b);
   EXPECT_LT(b, c);
+}
+
+// A held-out page sets each method's held-out numbers beside its development seeds' and marks
+// where they differ beyond the seeds' spread; a method in one set only is left out.
+TEST(Report, SetsHeldOutNumbersBesideTheDevelopmentSeedsAndMarksDifferencesBeyondTheSpread) {
+  const auto task = make_pointmaze_task();
+  const VariantResult heldout = left_with({method("fist", 300, 10, 0.9), method("bc", 500, 10, 0.5)});
+  const VariantResult development = left_with({method("fist", 305, 10, 0.9), method("spirl", 400, 10, 0.8)});
+  const std::string md = heldout_beside_development_markdown(*task, {heldout}, {development}, "replay");
+  EXPECT_NE(md.find("### Held-out seeds beside the development seeds"), std::string::npos) << md;
+  const std::string fist = line_of(md, "| left | fist |");
+  EXPECT_NE(fist.find("300.0 +- 8.2 | 305.0 +- 8.2"), std::string::npos) << fist;
+  EXPECT_NE(fist.find("within the spread"), std::string::npos) << fist;
+  EXPECT_EQ(md.find("| left | bc |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("| left | spirl |"), std::string::npos) << md;
+  const VariantResult moved = left_with({method("fist", 400, 10, 0.9)});
+  const std::string far = line_of(heldout_beside_development_markdown(*task, {moved}, {development}, "replay"), "| left | fist |");
+  EXPECT_NE(far.find("beyond the spread"), std::string::npos) << far;
+  EXPECT_EQ(heldout_beside_development_markdown(*task, {heldout}, {}, "replay"), "");
 }
 
 }  // namespace fist

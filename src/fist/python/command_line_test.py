@@ -50,9 +50,11 @@ def test_every_long_command_takes_quiet(fist_run):
 def test_version(fist_run):
     for flag in ("--version", "version"):
         done = fist_run(flag)
-        # The release, and the source's git version when built from a checkout; the build and its BLAS.
+        # The release, and the source's git version when built from a checkout; the build, its BLAS
+        # and the CPU.
         assert done.returncode == 0 and re.fullmatch(
-            r"fist \d+\.\d+\.\d+(\+[0-9a-f]+(-dirty)?)?\nbuild type: \w+\nBLAS: \S.*\n", done.stdout), done.stdout
+            r"fist \d+\.\d+\.\d+(\+[0-9a-f]+(-dirty)?)?\nbuild type: \w+\nBLAS: \S.*\nCPU: \S.*\n"
+            r"kernel settings: \S.*\n", done.stdout), done.stdout
 
 
 def test_reproduce_help_groups_the_methods_by_origin(fist_run):
@@ -129,3 +131,29 @@ def test_the_methods_page_is_what_the_registry_says(fist_run):
     # Every method of every task is on it, with its origin.
     listing = fist_run("methods").stdout
     assert "fist-anywhere" in listing and "beyond the paper" in listing and "the authors' code" in listing
+
+
+PINNED = "OPENBLAS_CORETYPE=Haswell ATEN_CPU_CAPABILITY=avx2 OPENBLAS_NUM_THREADS=1"
+
+
+def test_portable_kernels_restart_fist_with_the_pinned_kernels_and_are_recorded(fist_executable, tmp_path):
+    """`fist reproduce --portable-kernels`, started without the settings, restarts itself with them:
+    OpenBLAS runs its Haswell kernels and result.json records the settings. Without the flag the
+    environment's own settings (here none) are recorded."""
+    import json
+    import os
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "ATEN_CPU_CAPABILITY",
+                                                           "OPENBLAS_NUM_THREADS")}
+    common = ["reproduce", "pointmaze", "--budget", "smoke", "--methods", "fist", "--seeds", "1", "--quiet"]
+    done = subprocess.run([fist_executable, *common, "--work-dir", tmp_path / "pinned", "--portable-kernels"],
+                          capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    code = json.loads((tmp_path / "pinned" / "smoke" / "left" / "result.json").read_text())["code"]
+    assert code["kernels"] == PINNED
+    assert code["blas"].endswith("kernel Haswell)"), code["blas"]
+    assert re.search(r"numbers digest of \S+/result.json: [0-9a-f]{16}\n", done.stdout), done.stdout
+    done = subprocess.run([fist_executable, *common, "--work-dir", tmp_path / "own"], capture_output=True, text=True,
+                          env=env)
+    assert done.returncode == 0, done.stderr
+    code = json.loads((tmp_path / "own" / "smoke" / "left" / "result.json").read_text())["code"]
+    assert code["kernels"] == "none (the CPU's own choice)"

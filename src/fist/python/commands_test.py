@@ -118,3 +118,6 @@ def test_held_out_seeds_share_the_pretraining_and_keep_results_of_their_own(smok
     fist.report(task="pointmaze", budget="smoke", seed_set="heldout", work_dir=work)
     page = (left.parent / "heldout" / "results.md").read_text()
     assert "Held-out seeds" in page and "--seed-set heldout" in page
+    # The development seeds' numbers beside them: FIST ran on both.
+    assert "Held-out seeds beside the development seeds" in page
+    assert [line for line in page.splitlines() if line.startswith("| left | fist |")]
