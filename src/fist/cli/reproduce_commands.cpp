@@ -149,9 +149,7 @@ std::optional<std::vector<VariantResult>> reproduce(const Task& task, const Argv
   if (!args.parse(argv)) return std::nullopt;
   // The fist command restarts itself with them (main.cpp); a process that cannot (Python's) is told how.
   if (args.is_set("portable-kernels") && !portable_kernels_in_effect()) {
-    std::string pinned;
-    for (const auto& [name, value] : portable_kernel_settings()) pinned += " " + name + "=" + value;
-    throw UsageError("--portable-kernels takes effect only in a process started with" + pinned +
+    throw UsageError("--portable-kernels takes effect only in a process started with " + portable_kernel_settings_text() +
                      " (the fist command restarts itself so; from Python set them before starting it)");
   }
   // Every process would run the whole pipeline and write the same files.

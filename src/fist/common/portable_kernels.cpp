@@ -19,6 +19,12 @@ const std::vector<std::pair<std::string, std::string>>& portable_kernel_settings
   return settings;
 }
 
+std::string portable_kernel_settings_text() {
+  std::string text;
+  for (const auto& [name, value] : portable_kernel_settings()) text += (text.empty() ? "" : " ") + name + "=" + value;
+  return text;
+}
+
 bool portable_kernels_in_effect() {
   for (const auto& [name, value] : portable_kernel_settings()) {
     const char* set = std::getenv(name.c_str());
@@ -36,10 +42,8 @@ void restart_with_portable_kernels_if_asked(int argc, char** argv) {
     throw Error("--portable-kernels pins AVX2 kernels, but this CPU has no AVX2: run without it");
   for (const auto& [name, value] : portable_kernel_settings()) setenv(name.c_str(), value.c_str(), 1);
   execv("/proc/self/exe", argv);
-  std::string pinned;
-  for (const auto& [name, value] : portable_kernel_settings()) pinned += " " + name + "=" + value;
   throw Error(std::string("--portable-kernels: cannot start fist again with the pinned kernels (") +
-              std::strerror(errno) + "); set" + pinned + " in the environment and run it again");
+              std::strerror(errno) + "); set " + portable_kernel_settings_text() + " in the environment and run it again");
 }
 
 std::string kernel_settings_in_environment() {

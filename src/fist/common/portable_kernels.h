@@ -11,6 +11,8 @@ namespace fist {
 
 // The environment variables and their pinned values.
 const std::vector<std::pair<std::string, std::string>>& portable_kernel_settings();
+// "OPENBLAS_CORETYPE=Haswell ATEN_CPU_CAPABILITY=avx2 OPENBLAS_NUM_THREADS=1": for messages.
+std::string portable_kernel_settings_text();
 // Whether this process was started with every one of them.
 bool portable_kernels_in_effect();
 // When `argv` holds --portable-kernels and they are not in effect: starts this program again in
