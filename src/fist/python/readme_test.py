@@ -104,3 +104,39 @@ def test_the_cpp_snippets_are_lines_of_the_examples_ci_builds():
             assert line in example_lines, f"README {lang} line not in examples/cpp: {line}"
             checked += 1
     assert checked > 0
+
+
+def page_rows(page):
+    """{(variant, method): (held-out success, development success)} of a results page's
+    held-out-beside-development table, as the page writes them ("0.97 +- 0.02")."""
+    lines = page.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("### Held-out seeds beside the development seeds"))
+    header = [c.strip() for c in lines[start + 2].strip("|").split("|")]
+    held, dev = header.index("success, held-out"), header.index("success, development")
+    rows = {}
+    for line in lines[start + 4:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        rows[(cells[0], cells[1])] = (cells[held], cells[dev])
+    return rows
+
+
+def test_the_results_table_gives_the_numbers_of_the_pages_it_links():
+    """A row of "Results at a glance" that links a generated results page gives that page's numbers:
+    our FIST's and the named best method's success on the held-out seeds, each with its development
+    seeds' number beside it."""
+    checked = 0
+    for line in README.read_text().splitlines():
+        link = re.search(r"\]\((docs/results/[^)]+/results\.md)\)", line)
+        if not line.startswith("| ") or not link:
+            continue
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        variant = cells[0].split()[-1].lower()
+        rows = page_rows(SOURCE / link.group(1))
+        numbers = lambda cell: [n.replace("±", "+-") for n in re.findall(r"\d\.\d\d ± \d\.\d\d", cell)]
+        best = re.search(r"`([a-z0-9-]+)`", cells[3]).group(1)
+        for method, cell in (("fist", cells[2]), (best, cells[3])):
+            assert numbers(cell) == list(rows[(variant, method)]), (line, method, rows[(variant, method)])
+            checked += 1
+    assert checked > 0, "no row of the results table links a generated results page"
