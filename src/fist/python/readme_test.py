@@ -127,7 +127,8 @@ def test_the_results_table_gives_the_numbers_of_the_pages_it_links():
     our FIST's and the named best method's success on the held-out seeds, each with its development
     seeds' number beside it."""
     checked = 0
-    for line in README.read_text().splitlines():
+    section = README.read_text().split("## Results at a glance", 1)[1].split("\n## ", 1)[0]
+    for line in section.splitlines():
         link = re.search(r"\]\((docs/results/[^)]+/results\.md)\)", line)
         if not line.startswith("| ") or not link:
             continue
