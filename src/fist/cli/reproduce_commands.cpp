@@ -55,6 +55,16 @@ int finetune_epochs_option(const Args& args, const Budget& budget) {
   return epochs == static_cast<int64_t>(budget.finetune_epochs) ? 0 : static_cast<int>(epochs);
 }
 
+// --seed-set, checked as first_seed_of checks it.
+std::string seed_set_option(const Args& args) {
+  try {
+    first_seed_of(args.str("seed-set"), 0);
+  } catch (const Error& e) {
+    throw UsageError(std::string("--seed-set: ") + e.what());
+  }
+  return args.str("seed-set");
+}
+
 std::string check_finetune(const std::string& finetune) {
   if (finetune != "all" && finetune != "inverse")
     throw UsageError("--finetune must be all or inverse, got '" + finetune + "'");
@@ -81,9 +91,7 @@ ReproductionOptions options_from_flags(const Task& task, const Args& args) {
   o.progress = !args.is_set("quiet");
   o.methods = parse_method_list(task_method_list(task), args.str("methods"));
   o.seeds = static_cast<int>(args.integer("seeds"));
-  o.seed_set = args.str("seed-set");
-  if (o.seed_set != "dev" && o.seed_set != "heldout")
-    throw UsageError("--seed-set must be dev or heldout, got '" + o.seed_set + "'");
+  o.seed_set = seed_set_option(args);
   o.demos_file = args.str("demos");
   o.jobs = static_cast<int>(args.integer("jobs"));
   if (o.seeds < 1) throw UsageError("--seeds must be at least 1, got " + args.str("seeds"));
@@ -254,9 +262,7 @@ int report_task(const Task& task, const Argv& argv) {
   const Budget budget = with_finetune_epochs(budget_named, finetune_epochs);
   const std::string dir = args.str("work-dir") + "/" + budget.name;
   const std::string finetune = check_finetune(args.str("finetune"));
-  const std::string seed_set = args.str("seed-set");
-  if (seed_set != "dev" && seed_set != "heldout")
-    throw UsageError("--seed-set must be dev or heldout, got '" + seed_set + "'");
+  const std::string seed_set = seed_set_option(args);
   const std::string out =
       args.str("out-dir").empty() ? results_dir(dir, finetune, finetune_epochs, seed_set) : args.str("out-dir");
   std::vector<std::string> chosen;

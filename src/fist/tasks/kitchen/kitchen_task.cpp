@@ -45,13 +45,10 @@ std::string format_number(double v) {
   return text;
 }
 
-// The value of flag --`flag`: a number of rad >= 0, or fist::Error naming the flag.
+// The value of flag --`flag`: a number of rad >= 0, or fist::Error naming the flag (the data
+// options' check).
 double parse_noise(const std::string& flag, const std::string& value) {
-  char* end = nullptr;
-  const double noise = std::strtod(value.c_str(), &end);
-  if (value.empty() || *end != '\0' || !(noise >= 0) || !std::isfinite(noise))
-    throw Error("--" + flag + " must be a number of rad >= 0, got '" + value + "'");
-  return noise;
+  return parse_data_option({flag, "", 0.0}, value, "--" + flag);
 }
 
 // The variants are task1 .. task4, the paper's order (kitchen_paper_tasks()).
